@@ -1,0 +1,3 @@
+def main(argv=None):
+    print("mplan")
+    return 0
