@@ -194,11 +194,14 @@ def _vertex_decision(world: World, vidx: int, v_angle: float):
     return "slide", (eidx, sign)
 
 
-def _advance(world: World, position, contact: Contact | None, v_angle: float, duration: float):
+def _advance(world: World, position, contact: Contact | None, v_angle: float, duration: float,
+             break_on_contact: bool = False):
     """Exact motion for `duration` under constant v.
 
     Returns (waypoints [(t, x, y), ...] starting at (0, p), final contact, stuck: bool) where
-    stuck means the robot ended the interval at rest (velocity zero under v).
+    stuck means the robot ended the interval at rest (velocity zero under v). With
+    `break_on_contact` the motion also ends early, right after free flight makes a new contact
+    (so that a nature can re-decide at every contact).
     """
     g = _geom(world)
     alpha = world.friction_angle
@@ -285,6 +288,8 @@ def _advance(world: World, position, contact: Contact | None, v_angle: float, du
             p = tuple(world.vertices[contact.index].point)
         else:
             contact = Contact("edge", eidx)
+        if break_on_contact:
+            return pts, contact, False
     # At the end of the interval the robot may be at rest without having used an event.
     return pts, contact, False
 
@@ -491,7 +496,7 @@ def simulate(
         while not (touched is not None and touched[i]) and t < max_time:
             v, hold = nat.choose(world, p, contact)
             hold = min(max(hold, 1e-9 * max(world.size, 1.0)), max_time - t)
-            pts, contact, is_stuck = _advance(world, p, contact, v, hold)
+            pts, contact, is_stuck = _advance(world, p, contact, v, hold, nature == "adversarial")
             if stop_buf is not None:
                 hit = _first_touch(pts, stop_buf)
                 if hit is not None:
@@ -504,11 +509,10 @@ def simulate(
                     break
             path.extend((x, y) for (_, x, y) in pts[1:])
             p = (pts[-1][1], pts[-1][2])
+            t += pts[-1][0]
             if is_stuck:
-                t += pts[-1][0]
                 stuck[i] = True
                 break
-            t += hold
         finals[i] = p
         times[i] = t
         if paths is not None:

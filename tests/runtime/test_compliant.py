@@ -2,8 +2,6 @@ import math
 
 import numpy as np
 import pytest
-from shapely.geometry import LineString, Point
-
 from mplan.runtime.compliant import (
     CompliantState,
     Contact,
@@ -14,6 +12,7 @@ from mplan.runtime.compliant import (
     sticking_geometry,
 )
 from mplan.runtime.world import World
+from shapely.geometry import LineString, Point
 
 DEG = math.pi / 180
 
