@@ -1,0 +1,177 @@
+"""Compiled manipulation programs as plain data (frozen dataclasses), angles in radians.
+
+A generated script embeds its program as a Python literal dict and rebuilds it with
+`Program.from_literal`; `Program.to_literal` is the inverse. The literal schema (documented in
+docs/runtime.md) stores geometry as WKT strings and every angle both in degrees (`*_deg`, for
+people) and radians (`*_rad`, authoritative when present).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from .world import World
+
+FORMAT = "mplan.program/1"
+
+
+@dataclass(frozen=True)
+class Squeeze:
+    angle: float  # world frame, radians: the direction along which the jaws close
+
+
+@dataclass(frozen=True)
+class Push:
+    angle: float  # world frame, radians: the pushing direction
+
+
+@dataclass(frozen=True)
+class MotionCommand:
+    direction: float  # radians
+    termination: str  # "stick" | "sense"
+    subgoal: BaseGeometry  # shapely geometry (closed set)
+    reachable: BaseGeometry | None = None  # planner's forward projection of the step (over-approx)
+
+    def __post_init__(self):
+        if self.termination not in ("stick", "sense"):
+            raise ValueError(f"termination must be 'stick' or 'sense', not {self.termination!r}")
+
+
+@dataclass(frozen=True)
+class Program:
+    task: str
+    kind: str  # "squeeze" | "push" | "reach"
+    steps: tuple[Squeeze | Push | MotionCommand, ...]
+    world: World | None = None  # reach tasks
+    start: BaseGeometry | None = None  # reach: start region
+    goal: BaseGeometry | None = None  # reach: task goal
+    part: tuple[tuple[float, float], ...] | None = None  # squeeze/push: part polygon vertices
+    period: float | None = None  # squeeze: symmetry period T (radians)
+    final_orientations: tuple[float, ...] = ()
+    verification: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.kind not in ("squeeze", "push", "reach"):
+            raise ValueError(f"kind must be 'squeeze', 'push' or 'reach', not {self.kind!r}")
+
+    # ---------------------------------------------------------------- literal form
+    def to_literal(self) -> dict:
+        return {
+            "format": FORMAT,
+            "task": self.task,
+            "kind": self.kind,
+            "steps": [_step_to_literal(s) for s in self.steps],
+            "world": _world_to_literal(self.world) if self.world is not None else None,
+            "start": _wkt(self.start),
+            "goal": _wkt(self.goal),
+            "part": [[float(x), float(y)] for x, y in self.part] if self.part is not None else None,
+            "period_deg": math.degrees(self.period) if self.period is not None else None,
+            "period_rad": self.period,
+            "final_orientations_deg": [math.degrees(a) for a in self.final_orientations],
+            "final_orientations_rad": [float(a) for a in self.final_orientations],
+            "verification": dict(self.verification),
+        }
+
+    @classmethod
+    def from_literal(cls, d: dict) -> Program:
+        fmt = d.get("format", FORMAT)
+        if fmt != FORMAT:
+            raise ValueError(f"unsupported program format {fmt!r} (expected {FORMAT!r})")
+        finals = _angles(d, "final_orientations") or ()
+        return cls(
+            task=d["task"],
+            kind=d["kind"],
+            steps=tuple(_step_from_literal(s) for s in d.get("steps", ())),
+            world=_world_from_literal(d["world"]) if d.get("world") is not None else None,
+            start=_geom(d.get("start")),
+            goal=_geom(d.get("goal")),
+            part=tuple((float(x), float(y)) for x, y in d["part"]) if d.get("part") is not None else None,
+            period=_angle(d, "period"),
+            final_orientations=tuple(finals),
+            verification=dict(d.get("verification") or {}),
+        )
+
+
+# -------------------------------------------------------------------- helpers
+
+
+def _wkt(g: BaseGeometry | None) -> str | None:
+    return None if g is None else shapely.to_wkt(g, rounding_precision=-1, trim=True)
+
+
+def _geom(s: str | None) -> BaseGeometry | None:
+    return None if s is None else shapely.from_wkt(s)
+
+
+def _angle(d: dict, key: str) -> float | None:
+    """Radians from `key_rad` if present, else from `key_deg`, else None."""
+    if d.get(f"{key}_rad") is not None:
+        return float(d[f"{key}_rad"])
+    if d.get(f"{key}_deg") is not None:
+        return math.radians(float(d[f"{key}_deg"]))
+    return None
+
+
+def _angles(d: dict, key: str) -> list[float] | None:
+    if d.get(f"{key}_rad") is not None:
+        return [float(a) for a in d[f"{key}_rad"]]
+    if d.get(f"{key}_deg") is not None:
+        return [math.radians(float(a)) for a in d[f"{key}_deg"]]
+    return None
+
+
+def _step_to_literal(s) -> dict:
+    if isinstance(s, Squeeze):
+        return {"op": "squeeze", "angle_deg": math.degrees(s.angle), "angle_rad": s.angle}
+    if isinstance(s, Push):
+        return {"op": "push", "angle_deg": math.degrees(s.angle), "angle_rad": s.angle}
+    if isinstance(s, MotionCommand):
+        return {
+            "op": "move",
+            "direction_deg": math.degrees(s.direction),
+            "direction_rad": s.direction,
+            "termination": s.termination,
+            "subgoal": _wkt(s.subgoal),
+            "reachable": _wkt(s.reachable),
+        }
+    raise TypeError(f"not a program step: {s!r}")
+
+
+def _step_from_literal(d: dict):
+    op = d["op"]
+    if op == "squeeze":
+        return Squeeze(_angle(d, "angle"))
+    if op == "push":
+        return Push(_angle(d, "angle"))
+    if op == "move":
+        return MotionCommand(_angle(d, "direction"), d["termination"], _geom(d["subgoal"]),
+                             _geom(d.get("reachable")))
+    raise ValueError(f"unknown step op {op!r}")
+
+
+def _world_to_literal(w: World) -> dict:
+    return {
+        "bounds": [float(b) for b in w.bounds],
+        "obstacles": [[name, [[float(x), float(y)] for x, y in coords]] for name, coords in w.obstacles],
+        "friction_coefficient": float(w.friction_coefficient),
+        "control_error_deg": math.degrees(w.control_error),
+        "control_error_rad": float(w.control_error),
+        "sensing_error": float(w.sensing_error),
+    }
+
+
+def _world_from_literal(d: dict) -> World:
+    return World(
+        bounds=tuple(float(b) for b in d["bounds"]),
+        obstacles=tuple((name, tuple((float(x), float(y)) for x, y in coords)) for name, coords in d.get("obstacles", ())),
+        friction_coefficient=float(d.get("friction_coefficient", 0.0)),
+        control_error=_angle(d, "control_error") or 0.0,
+        sensing_error=float(d.get("sensing_error", 0.0)),
+    )
+
+
+__all__ = ["FORMAT", "MotionCommand", "Program", "Push", "Squeeze"]
