@@ -1,0 +1,140 @@
+"""Diagnostics: the code registry, the `Diagnostic` record, and its text and JSON renderings."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from enum import Enum
+
+from .model import Span
+
+
+class Severity(str, Enum):
+    ERROR = "error"
+    WARNING = "warning"
+
+
+@dataclass(frozen=True)
+class Code:
+    code: str
+    severity: Severity
+    title: str
+    example: str  # a short .plan fragment that triggers it
+
+
+_E, _W = Severity.ERROR, Severity.WARNING
+
+#: Every diagnostic code mplan can emit. docs/diagnostics.md is generated from this table
+#: (`python -m mplan.compiler.diagnostics > docs/diagnostics.md`), and a test keeps them equal.
+CODES: dict[str, Code] = {c.code: c for c in [
+    Code("E001", _E, "the file cannot be read or is not UTF-8 text", "(bytes that are not UTF-8)"),
+    Code("E100", _E, "syntax error", "scene s { bounds (0, 0) (10 10) }"),
+    Code("E101", _E, "unknown keyword", "scene s { frction 0.1 }"),
+    Code("E102", _E, "unexpected character", "scene s { bounds (0, 0) (10, 10) @ }"),
+    Code("E200", _E, "duplicate declaration name", "part p { ... }  part p { ... }"),
+    Code("E201", _E, "unknown scene", "task t { scene nowhere ... }"),
+    Code("E202", _E, "unknown part", "task t { squeeze nothing }"),
+    Code("E203", _E, "task mixes kinds", "task t { scene s  squeeze p ... }"),
+    Code("E204", _E, "task lacks a required field", "task t { scene s  goal edge (0,0) (1,0) }"),
+    Code("E205", _E, "statement repeated in one block", "scene s { friction 0.1  friction 0.2 }"),
+    Code("E206", _E, "unknown value of a setting", "task t { ... terminate sometimes }"),
+    Code("E207", _E, "statement does not belong to this kind of task", "task t { squeeze p  max steps 3 }"),
+    Code("E208", _E, "scene lacks its bounds", "scene s { obstacle o box (0,0) (1,1) }"),
+    Code("E209", _E, "part lacks its polygon", "part p { center (0, 0) }"),
+    Code("E300", _E, "angle without a unit", "control error 8"),
+    Code("E301", _E, "negative friction coefficient", "friction -0.1"),
+    Code("E302", _E, "friction angle not in [0, 90) deg", "friction angle 95 deg"),
+    Code("E303", _E, "control error not in [0, 90) deg", "control error 90 deg"),
+    Code("E304", _E, "negative sensing error", "sensing error -1"),
+    Code("E305", _E, "directions is not a positive count or a list of angles", "directions 0"),
+    Code("E306", _E, "max steps below 1", "max steps 0"),
+    Code("E307", _E, "gripper error not in [0, 90) deg", "gripper error 100 deg"),
+    Code("E308", _E, "non-positive size", "start disc (5, 5) 0"),
+    Code("E309", _E, "unknown units", "units furlongs"),
+    Code("E400", _E, "polygon with fewer than 3 distinct vertices", "polygon (0,0) (1,0) (0,0)"),
+    Code("E401", _E, "polygon with zero area", "polygon (0,0) (1,1) (2,2)"),
+    Code("E402", _E, "self-intersecting polygon", "polygon (0,0) (2,2) (2,0) (0,2)"),
+    Code("W403", _W, "duplicate consecutive vertices", "polygon (0,0) (1,0) (1,0) (0,1)"),
+    Code("E410", _E, "obstacle not inside the bounds", "bounds (0,0) (10,10)  obstacle o box (8,8) (12,12)"),
+    Code("E411", _E, "start region outside the free space or overlapping an obstacle", "start point (-5, 3)"),
+    Code("E412", _E, "goal edge not on the boundary of the free space", "goal edge (1, 1) (2, 1)"),
+    Code("E413", _E, "goal region outside the free space", "goal region disc (50, 50) 1"),
+    Code("E414", _E, "empty free space", "obstacle all box (0,0) (10,10)"),
+    Code("W500", _W, "non-convex part: the squeeze acts on its convex hull", "polygon (0,0) (2,0) (2,1) (1,1) (1,2) (0,2)"),
+    Code("W501", _W, "rotationally symmetric part: orientation is known only up to its symmetry", "polygon (0,0) (1,0) (1,1) (0,1)"),
+    Code("E502", _E, "center outside the part", "center (5, 5)"),
+    Code("W600", _W, "unused scene", "scene s { ... }  (no task uses it)"),
+    Code("W601", _W, "unused part", "part p { ... }  (no task uses it)"),
+    Code("E700", _E, "no plan for the task", "a task whose goal cannot be reached with certainty"),
+    Code("E701", _E, "plan failed verification", "(an internal check that never passes a wrong plan)"),
+]}
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    code: str
+    message: str
+    span: Span
+    hint: str | None = None
+
+    @property
+    def severity(self) -> Severity:
+        return CODES[self.code].severity
+
+    @property
+    def is_error(self) -> bool:
+        return self.severity is Severity.ERROR
+
+    def sort_key(self):
+        return (self.span.file, self.span.line, self.span.column, self.code)
+
+    def to_json(self) -> dict:
+        s = self.span
+        out = {
+            "file": s.file, "line": s.line, "column": s.column,
+            "end_line": s.end_line, "end_column": s.end_column,
+            "severity": self.severity.value, "code": self.code, "message": self.message,
+        }
+        if self.hint:
+            out["hint"] = self.hint
+        return out
+
+    def render(self, source: str | None = None) -> str:
+        """`path:line:col: severity: message [CODE]`, then the source line with carets."""
+        s = self.span
+        lines = [f"{s.file}:{s.line}:{s.column}: {self.severity.value}: {self.message} [{self.code}]"]
+        if source is not None:
+            text_lines = source.splitlines()
+            if 1 <= s.line <= len(text_lines):
+                text = text_lines[s.line - 1].expandtabs(1)
+                end = s.end_column if s.end_line == s.line else len(text) + 1
+                width = max(1, min(end, len(text) + 1) - s.column)
+                lines.append(f"    {text}")
+                lines.append("    " + " " * (s.column - 1) + "^" * width)
+        if self.hint:
+            lines.append(f"    hint: {self.hint}")
+        return "\n".join(lines)
+
+
+def render_text(diagnostics, sources: dict[str, str]) -> str:
+    return "\n".join(d.render(sources.get(d.span.file)) for d in diagnostics)
+
+
+def render_json(diagnostics) -> str:
+    return json.dumps([d.to_json() for d in diagnostics], indent=2)
+
+
+def codes_table() -> str:
+    """The Markdown table of every code, for docs/diagnostics.md."""
+    rows = ["# Diagnostic codes", "",
+            "Generated from `mplan.compiler.diagnostics.CODES` by "
+            "`python -m mplan.compiler.diagnostics > docs/diagnostics.md`.", "",
+            "| code | severity | meaning | example |", "| --- | --- | --- | --- |"]
+    for c in CODES.values():
+        example = c.example.replace("|", "\\|")
+        rows.append(f"| {c.code} | {c.severity.value} | {c.title} | `{example}` |")
+    return "\n".join(rows) + "\n"
+
+
+if __name__ == "__main__":
+    print(codes_table(), end="")

@@ -1,0 +1,280 @@
+"""The typed model of a .plan file: frozen dataclasses, every node with its source span.
+
+Built from the parse tree by `build.py`, validated by `checks/`, consumed by the solvers.
+Lengths are in the file's units; angles are radians (`Angle.radians`), with a record of the
+unit they were written in (None when the unit was missing, which the checker reports).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True, order=True)
+class Span:
+    """A source range: 1-based line and column, end exclusive."""
+
+    file: str
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+    @staticmethod
+    def unknown(file: str = "<unknown>") -> Span:
+        return Span(file, 1, 1, 1, 1)
+
+
+@dataclass(frozen=True)
+class Number:
+    value: float
+    text: str
+    span: Span
+
+    @property
+    def is_integer(self) -> bool:
+        return self.value == int(self.value) and all(c not in self.text for c in ".eE")
+
+
+@dataclass(frozen=True)
+class Angle:
+    radians: float
+    unit: str | None  # "deg", "rad", or None when missing
+    number: Number
+    span: Span
+
+    @property
+    def degrees(self) -> float:
+        return math.degrees(self.radians)
+
+
+@dataclass(frozen=True)
+class Point:
+    x: float
+    y: float
+    span: Span
+
+    @property
+    def xy(self) -> tuple[float, float]:
+        return (self.x, self.y)
+
+
+# ---- shapes -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PointShape:
+    point: Point
+    span: Span
+
+
+@dataclass(frozen=True)
+class BoxShape:
+    low: Point
+    high: Point
+    span: Span
+
+    @property
+    def corners(self) -> tuple[tuple[float, float], ...]:
+        x0, x1 = sorted((self.low.x, self.high.x))
+        y0, y1 = sorted((self.low.y, self.high.y))
+        return ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+
+
+@dataclass(frozen=True)
+class PolygonShape:
+    points: tuple[Point, ...]
+    span: Span
+
+    @property
+    def coords(self) -> tuple[tuple[float, float], ...]:
+        return tuple(p.xy for p in self.points)
+
+
+@dataclass(frozen=True)
+class DiscShape:
+    center: Point
+    radius: Number
+    span: Span
+
+
+Shape = PointShape | BoxShape | PolygonShape | DiscShape
+
+
+# ---- declarations -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Name:
+    text: str
+    span: Span
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    name: Name
+    shape: Shape
+    span: Span
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One statement inside a block, kept for spans and repetition checks."""
+
+    keyword: str  # canonical statement name, e.g. "friction", "control error"
+    value: object
+    span: Span
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: Name
+    bounds: BoxShape | None
+    obstacles: tuple[Obstacle, ...]
+    friction: Number | None  # Coulomb coefficient mu, if given as a number
+    friction_angle: Angle | None  # if given as `friction angle`
+    control_error: Angle | None
+    sensing_error: Number | None
+    statements: tuple[Setting, ...]
+    span: Span
+
+    @property
+    def mu(self) -> float:
+        if self.friction_angle is not None:
+            return math.tan(self.friction_angle.radians)
+        return self.friction.value if self.friction is not None else 0.0
+
+    @property
+    def theta(self) -> float:
+        return self.control_error.radians if self.control_error is not None else 0.0
+
+    @property
+    def epsilon(self) -> float:
+        return self.sensing_error.value if self.sensing_error is not None else 0.0
+
+
+@dataclass(frozen=True)
+class GoalEdge:
+    a: Point
+    b: Point
+    span: Span
+
+
+@dataclass(frozen=True)
+class GoalRegion:
+    shape: Shape
+    span: Span
+
+
+@dataclass(frozen=True)
+class Directions:
+    """Either a count (evenly spaced from 0 deg) or an explicit list of angles."""
+
+    count: Number | None
+    angles: tuple[Angle, ...]
+    span: Span
+
+    def radians(self) -> tuple[float, ...]:
+        if self.count is not None:
+            n = int(self.count.value)
+            return tuple(2.0 * math.pi * i / n for i in range(n)) if n > 0 else ()
+        return tuple(a.radians for a in self.angles)
+
+
+@dataclass(frozen=True)
+class Task:
+    name: Name
+    scene: Name | None = None
+    start: Shape | None = None
+    goals: tuple[GoalEdge | GoalRegion, ...] = ()
+    directions: Directions | None = None
+    max_steps: Number | None = None
+    terminate: Name | None = None
+    squeeze: Name | None = None
+    push: Name | None = None
+    gripper_error: Angle | None = None
+    statements: tuple[Setting, ...] = ()
+    span: Span = field(default_factory=Span.unknown)
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The kinds this task's statements ask for: any of "reach", "squeeze", "push"."""
+        out = []
+        if self.scene or self.start or self.goals:
+            out.append("reach")
+        if self.squeeze:
+            out.append("squeeze")
+        if self.push:
+            out.append("push")
+        return tuple(out)
+
+    @property
+    def kind(self) -> str | None:
+        kinds = self.kinds
+        return kinds[0] if len(kinds) == 1 else None
+
+    @property
+    def part(self) -> Name | None:
+        return self.squeeze or self.push
+
+    # Defaults of reach tasks.
+    DEFAULT_DIRECTIONS = 24
+    DEFAULT_MAX_STEPS = 3
+
+    def direction_angles(self) -> tuple[float, ...]:
+        if self.directions is None:
+            n = self.DEFAULT_DIRECTIONS
+            return tuple(2.0 * math.pi * i / n for i in range(n))
+        return self.directions.radians()
+
+    def step_limit(self) -> int:
+        return int(self.max_steps.value) if self.max_steps is not None else self.DEFAULT_MAX_STEPS
+
+    def termination(self) -> str:
+        return self.terminate.text if self.terminate is not None else "auto"
+
+
+@dataclass(frozen=True)
+class Part:
+    name: Name
+    polygon: PolygonShape | None
+    center: Point | None
+    statements: tuple[Setting, ...]
+    span: Span
+
+
+@dataclass(frozen=True)
+class Units:
+    name: Name
+    span: Span
+
+
+Declaration = Scene | Task | Part
+
+
+@dataclass(frozen=True)
+class PlanFile:
+    path: str
+    units: Units | None
+    scenes: tuple[Scene, ...]
+    tasks: tuple[Task, ...]
+    parts: tuple[Part, ...]
+    #: names of declarations dropped because of syntax errors (references to them are not
+    #: reported again as unknown)
+    broken_names: frozenset[str] = frozenset()
+
+    @property
+    def declarations(self) -> tuple[Declaration, ...]:
+        return tuple(sorted((*self.scenes, *self.tasks, *self.parts), key=lambda d: d.span))
+
+    def scene(self, name: str) -> Scene | None:
+        return next((s for s in self.scenes if s.name.text == name), None)
+
+    def part(self, name: str) -> Part | None:
+        return next((p for p in self.parts if p.name.text == name), None)
+
+    def task(self, name: str) -> Task | None:
+        return next((t for t in self.tasks if t.name.text == name), None)
+
+    @property
+    def unit_name(self) -> str:
+        return self.units.name.text if self.units else "unitless"

@@ -1,0 +1,286 @@
+"""The cached LALR parser of .plan files; syntax errors become diagnostics in words.
+
+Recovery: on a syntax error the declaration that holds it is blanked out (characters become
+spaces, newlines stay, so every position is kept) and the file is parsed again, so that one
+run reports the syntax errors of every broken declaration and still checks the rest.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from functools import lru_cache
+from importlib import resources
+
+from lark import Lark, Token, Tree
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from .diagnostics import Diagnostic
+from .model import Span
+
+#: Words for the grammar's named terminals; string terminals are shown as 'their text'.
+TERMINAL_WORDS = {
+    "NUMBER": "a number",
+    "NAME": "a name",
+    "ANGLE_UNIT": "an angle unit ('deg' or 'rad')",
+    "$END": "the end of the file",
+}
+
+MAX_SYNTAX_ERRORS = 50
+
+
+@lru_cache(maxsize=1)
+def parser() -> Lark:
+    text = resources.files("mplan.grammar").joinpath("plan.lark").read_text(encoding="utf-8")
+    return Lark(text, parser="lalr", lexer="contextual", propagate_positions=True,
+                maybe_placeholders=False, cache=False)
+
+
+@lru_cache(maxsize=1)
+def _terminal_text() -> dict[str, str]:
+    out = {}
+    for t in parser().terminals:
+        if t.name in TERMINAL_WORDS:
+            out[t.name] = TERMINAL_WORDS[t.name]
+        elif t.pattern.type == "str":
+            out[t.name] = f"'{t.pattern.value}'"
+    out["$END"] = TERMINAL_WORDS["$END"]
+    return out
+
+
+def _keyword(name: str) -> str | None:
+    """The keyword text of a string terminal, or None for NUMBER/NAME/..."""
+    for t in parser().terminals:
+        if t.name == name and t.pattern.type == "str" and re.fullmatch(r"[a-z]+", t.pattern.value):
+            return t.pattern.value
+    return None
+
+
+def expected_in_words(expected) -> str:
+    words = _terminal_text()
+    items = sorted({words.get(e, e.lower()) for e in expected},
+                   key=lambda w: (not w.startswith("a"), w))
+    if not items:
+        return "something else"
+    if len(items) == 1:
+        return items[0]
+    return ", ".join(items[:-1]) + " or " + items[-1]
+
+
+def _describe(token: Token) -> str:
+    if token.type == "$END":
+        return "end of the file"
+    if token.type == "NUMBER":
+        return f"number {token.value}"
+    if token.type == "NAME":
+        return f"name '{token.value}'"
+    return f"'{token.value}'"
+
+
+#: Statement keywords allowed in each kind of block, to keep "expected ..." to the point.
+BLOCK_KEYWORDS = {
+    "scene": {"bounds", "obstacle", "friction", "control", "sensing"},
+    "task": {"scene", "start", "goal", "directions", "max", "terminate", "squeeze", "push",
+             "gripper"},
+    "part": {"polygon", "center"},
+}
+_ALL_BLOCK_KEYWORDS = set().union(*BLOCK_KEYWORDS.values())
+
+
+def _block_kind(text: str, decl_start: int) -> str | None:
+    m = re.match(r"(scene|task|part)\b", text[decl_start:])
+    return m.group(1) if m else None
+
+
+def _filter_expected(expected, block: str | None) -> set[str]:
+    """Drop statement keywords of other kinds of block (LALR merges their lookaheads)."""
+    if block is None:
+        return set(expected)
+    allowed = BLOCK_KEYWORDS[block]
+    kept = {e for e in expected
+            if (_keyword(e) not in _ALL_BLOCK_KEYWORDS) or _keyword(e) in allowed}
+    return kept or set(expected)
+
+
+def _span_at(path: str, line: int, column: int, length: int = 1) -> Span:
+    return Span(path, line, column, line, column + max(1, length))
+
+
+def _diagnose(err: UnexpectedInput, path: str, text: str, block: str | None) -> Diagnostic:
+    if isinstance(err, UnexpectedCharacters):
+        ch = text[err.pos_in_stream] if err.pos_in_stream < len(text) else ""
+        return Diagnostic("E102", f"unexpected character {ch!r}",
+                          _span_at(path, err.line, err.column),
+                          hint=f"expected {expected_in_words(err.allowed or [])}")
+    if isinstance(err, UnexpectedEOF):
+        lines = text.splitlines() or [""]
+        line = len(lines)
+        return Diagnostic("E100", f"unexpected end of the file: expected {expected_in_words(err.expected)}",
+                          _span_at(path, line, len(lines[-1]) + 1),
+                          hint="is a closing '}' missing?" if "RBRACE" in err.expected else None)
+    assert isinstance(err, UnexpectedToken)
+    tok = err.token
+    expected = _filter_expected(_accepted(err), block)
+    if tok.type == "$END":
+        lines = text.splitlines() or [""]
+        span = _span_at(path, len(lines), len(lines[-1]) + 1)
+    else:
+        span = Span(path, tok.line, tok.column, tok.end_line or tok.line,
+                    tok.end_column or tok.column + len(tok.value))
+    message = f"unexpected {_describe(tok)}: expected {expected_in_words(expected)}"
+    keywords = [k for k in (_keyword(e) for e in expected) if k]
+    if tok.type == "NAME" and keywords:
+        close = difflib.get_close_matches(tok.value, keywords, n=1, cutoff=0.6)
+        if close:
+            return Diagnostic("E101", f"unknown keyword '{tok.value}'", span,
+                              hint=f"did you mean '{close[0]}'?")
+    hint = None
+    if tok.type == "$END" and "RBRACE" in expected:
+        hint = "is a closing '}' missing?"
+    return Diagnostic("E100", message, span, hint=hint)
+
+
+def _accepted(err: UnexpectedToken) -> set[str]:
+    """Exactly the terminals the parser could take here (LALR merges lookaheads of reduce
+    states, so `err.expected` can list tokens that would fail one step later)."""
+    try:
+        accepted = err.interactive_parser.accepts()
+    except Exception:  # noqa: BLE001 (fall back to Lark's own list)
+        accepted = set()
+    return set(accepted) or set(err.expected)
+
+
+def _blank(text: str, start: int, end: int) -> str:
+    return text[:start] + re.sub(r"[^\n]", " ", text[start:end]) + text[end:]
+
+
+_DECL_HEAD = re.compile(r"(scene|task|part)\s+[A-Za-z_][A-Za-z0-9_]*\s*\{|units\b")
+
+
+def _declaration_starts(text: str) -> list[int]:
+    """Offsets where top-level declarations begin: a declaration keyword at brace depth 0,
+    or a `kind name {` head at the start of a line (so a missing '}' does not swallow the
+    rest of the file)."""
+    starts, depth, i, n = [], 0, 0, len(text)
+    while i < n:
+        c = text[i]
+        if c == "#":
+            j = text.find("\n", i)
+            i = n if j < 0 else j
+            continue
+        if c == "{":
+            depth += 1
+        elif c == "}":
+            depth = max(0, depth - 1)
+        elif (c.isalpha()) and (i == 0 or not (text[i - 1].isalnum() or text[i - 1] == "_")):
+            at_line_start = i == 0 or text[i - 1] == "\n"
+            m = _DECL_HEAD.match(text, i)
+            if m and (depth == 0 or at_line_start):
+                starts.append(i)
+                depth = 0
+            while i < n and (text[i].isalnum() or text[i] == "_"):
+                i += 1
+            continue
+        i += 1
+    return starts
+
+
+def _declaration_bounds(text: str, pos: int) -> tuple[int, int, str | None]:
+    """The start and end offsets of the top-level declaration around `pos`, and its name."""
+    starts = _declaration_starts(text)
+    before = [s for s in starts if s <= pos]
+    after = [s for s in starts if s > pos]
+    start = before[-1] if before else 0
+    end = after[0] if after else len(text)
+    m = re.match(r"(scene|task|part)\s+([A-Za-z_][A-Za-z0-9_]*)", text[start:end])
+    return start, end, (m.group(2) if m else None)
+
+
+def _line_range(text: str, pos: int) -> tuple[int, int]:
+    """The statement around `pos`: its whole line plus the continuation lines after it
+    (lines that begin with '(', the rest of a list of points)."""
+    start = text.rfind("\n", 0, pos) + 1
+    end = text.find("\n", pos)
+    end = len(text) if end < 0 else end
+    while end < len(text):
+        nxt = text.find("\n", end + 1)
+        nxt = len(text) if nxt < 0 else nxt
+        if text[end + 1:nxt].lstrip().startswith("("):
+            end = nxt
+        else:
+            break
+    return start, end
+
+
+def _statement_offset(text: str, pos: int, err: UnexpectedInput) -> int:
+    """Where the broken statement is: the error's own line, unless the error is at the start
+    of a line and only a value was expected there (then the previous line is unfinished)."""
+    line_start = text.rfind("\n", 0, pos) + 1
+    expected = getattr(err, "expected", None) or getattr(err, "allowed", None) or set()
+    wants_statement = any(_keyword(e) in _ALL_BLOCK_KEYWORDS or e == "RBRACE" for e in expected)
+    if text[line_start:pos].strip() or wants_statement:
+        return pos
+    prev = line_start - 1
+    while prev > 0:
+        start = text.rfind("\n", 0, prev) + 1
+        line = text[start:prev]
+        if line.strip() and not line.strip().startswith("#"):
+            return start
+        prev = start - 1
+    return pos
+
+
+def _error_offset(err: UnexpectedInput, text: str) -> int:
+    pos = getattr(err, "pos_in_stream", None)
+    if pos is None or pos < 0:
+        tok = getattr(err, "token", None)
+        pos = getattr(tok, "start_pos", None) if tok is not None else None
+    if pos is None or pos < 0:
+        pos = len(text)
+    return min(pos, len(text))
+
+
+def parse_text(text: str, path: str) -> tuple[Tree | None, list[Diagnostic], frozenset[str]]:
+    """Parse; return the tree of what parsed, the syntax diagnostics, and broken names.
+
+    Syntax errors are found statement by statement (the offending line is blanked and the
+    parse resumed), so every broken statement is reported once; the tree is then built from
+    the file with every declaration that held an error blanked, so the checks never see a
+    half-parsed declaration.
+    """
+    try:
+        return parser().parse(text), [], frozenset()
+    except UnexpectedInput:
+        pass
+    diagnostics: list[Diagnostic] = []
+    broken: set[str] = set()
+    dropped: list[tuple[int, int]] = []
+    current = text
+    for _ in range(MAX_SYNTAX_ERRORS):
+        try:
+            parser().parse(current)
+            break
+        except UnexpectedInput as err:
+            pos = _error_offset(err, current)
+            decl_start, decl_end, name = _declaration_bounds(current, max(0, min(pos, len(current) - 1)))
+            diagnostics.append(_diagnose(err, path, current, _block_kind(current, decl_start)))
+            if name:
+                broken.add(name)
+            dropped.append((decl_start, decl_end))
+            tok = getattr(err, "token", None)
+            if pos >= len(current) or isinstance(err, UnexpectedEOF) or (
+                    tok is not None and tok.type == "$END"):
+                break
+            a, b = _line_range(current, _statement_offset(current, pos, err))
+            nxt = _blank(current, a, b)
+            if nxt == current:
+                break
+            current = nxt
+    cleaned = text
+    for a, b in dropped:
+        cleaned = _blank(cleaned, a, b)
+    try:
+        tree = parser().parse(cleaned)
+    except UnexpectedInput:
+        tree = None
+    return tree, diagnostics, frozenset(broken)
