@@ -1,1 +1,28 @@
-"""mplan package."""
+"""mplan runtime: the bottom floor shared by generated programs (never imports mplan.compiler).
+
+Generated programs import only this package: they rebuild their `Program` with
+`Program.from_literal` and run it with `execute` on any `Robot` (for instance a `Simulator`).
+"""
+
+from .interpreter import ExecutionError, InconsistentReadings, Result, StepResult, StepTimeout, execute
+from .program import MotionCommand, Program, Push, Squeeze
+from .robot import Reading, Robot
+from .simulator import Simulator
+from .world import World
+
+__all__ = [
+    "ExecutionError",
+    "InconsistentReadings",
+    "MotionCommand",
+    "Program",
+    "Push",
+    "Reading",
+    "Result",
+    "Robot",
+    "Simulator",
+    "Squeeze",
+    "StepResult",
+    "StepTimeout",
+    "World",
+    "execute",
+]

@@ -1,0 +1,190 @@
+"""Nondeterministic information states (I-states) kept by the interpreter.
+
+* `PositionIState`: a closed planar set guaranteed to contain the robot's true position
+  (reach programs). Updated from each `Reading` by a sound over-approximation of the forward
+  projection intersected with the sensing disc (see docs/runtime.md for why this is sound).
+* `OrientationIState`: a finite set of possible part orientations modulo the squeeze period,
+  or "unknown" (any orientation), updated through the squeeze function.
+
+Both are immutable; updates return new I-states.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import Point
+from shapely.geometry.base import BaseGeometry
+
+from .compliant import sticking_geometry
+from .world import World
+
+#: Segments per quarter circle used for every buffer. A shapely buffer inscribes its arcs, so
+#: radii are scaled by 1 / cos(pi / (4 q)) to make the polygon contain the true disc.
+QUAD_SEGS = 8
+CIRCUMSCRIBE = 1.0 / math.cos(math.pi / (4 * QUAD_SEGS))
+
+
+def safe_buffer(geom: BaseGeometry, radius: float) -> BaseGeometry:
+    """A polygon containing the exact Minkowski sum of `geom` with the closed disc of `radius`."""
+    if radius <= 0.0:
+        return geom
+    return geom.buffer(radius * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
+
+
+def safe_disc(center, radius: float) -> BaseGeometry:
+    """A polygon containing the closed disc of `radius` about `center`."""
+    return safe_buffer(Point(center), radius)
+
+
+def slack(world: World) -> float:
+    """Numerical slack added to every set operation (keeps boundary points inside)."""
+    return world.tolerance * 100.0
+
+
+@dataclass(frozen=True)
+class PositionIState:
+    world: World
+    region: BaseGeometry
+
+    @classmethod
+    def initial(cls, world: World, start: BaseGeometry) -> PositionIState:
+        free = safe_buffer(world.free_space, slack(world))
+        return cls(world, start.intersection(free))
+
+    @property
+    def is_empty(self) -> bool:
+        return self.region.is_empty
+
+    def sense(self, reading_position) -> PositionIState:
+        """Intersect with the (circumscribed) sensing disc about the reading."""
+        r = self.world.sensing_error + slack(self.world)
+        return PositionIState(self.world, self.region.intersection(safe_disc(reading_position, r)))
+
+    def project(self, dt: float, u: float, *, moving: bool, reachable: BaseGeometry | None = None) -> PositionIState:
+        """Forward projection over an interval of length dt under command u.
+
+        Moving: every point within distance dt (unit speed bounds every motion: free flight at
+        speed 1, sliding at |v.t| - mu|v.n| <= 1) inside closed free space, and inside the
+        step's `reachable` set if the planner gave one. Not moving: the robot stayed where it
+        was, and zero velocity under the model means it is stuck, i.e. at a point where some v
+        in K sticks (sticking edges and vertices under u).
+        """
+        w = self.world
+        eps = slack(w)
+        if moving:
+            region = safe_buffer(self.region, dt + eps).intersection(safe_buffer(w.free_space, eps))
+            if reachable is not None:
+                region = region.intersection(safe_buffer(reachable, eps))
+        else:
+            region = self.region.intersection(safe_buffer(sticking_geometry(w, u), eps))
+        return PositionIState(w, region)
+
+    def update(self, reading, dt: float, u: float, reachable: BaseGeometry | None = None) -> PositionIState:
+        """Project over the interval, then intersect with the reading's sensing disc."""
+        return self.project(dt, u, moving=reading.moving, reachable=reachable).sense(reading.position)
+
+    def inside(self, goal: BaseGeometry) -> bool:
+        """Every possible position lies in the closed `goal` (up to the numerical slack)."""
+        if self.region.is_empty:
+            return False
+        return safe_buffer(goal, slack(self.world) * 2).covers(self.region)
+
+    def stuck_part(self, u: float) -> BaseGeometry:
+        """The possible positions where the robot can stick under u."""
+        return self.region.intersection(safe_buffer(sticking_geometry(self.world, u), slack(self.world)))
+
+
+def squeeze_function():
+    """`simulate_squeeze_many(vertices, orientations, angle)` from the squeeze physics module,
+    or None while it is not available."""
+    try:
+        from .squeeze_physics import simulate_squeeze_many  # noqa: PLC0415
+    except ImportError:
+        return None
+    return simulate_squeeze_many
+
+
+def push_function():
+    try:
+        from . import squeeze_physics  # noqa: PLC0415
+    except ImportError:
+        return None
+    return getattr(squeeze_physics, "simulate_push_many", None)
+
+
+@dataclass(frozen=True)
+class OrientationIState:
+    """Possible part orientations (radians, canonical in [0, period)); None means unknown."""
+
+    period: float = 2 * math.pi
+    values: tuple[float, ...] | None = None
+
+    #: samples of the full circle used to image an unknown orientation through a squeeze
+    SAMPLES = 1440
+    #: two orientations closer than this (mod period) are the same
+    TOL = 1e-6
+
+    def canonical(self, a: float) -> float:
+        x = math.fmod(a, self.period)
+        if x < 0:
+            x += self.period
+        if self.period - x < self.TOL:
+            x = 0.0
+        return x
+
+    def _set(self, angles) -> OrientationIState:
+        out: list[float] = []
+        for a in sorted(self.canonical(float(x)) for x in angles):
+            if not out or not self._close(a, out[-1]):
+                out.append(a)
+        if len(out) > 1 and self._close(out[0], out[-1]):
+            out.pop()
+        return OrientationIState(self.period, tuple(out))
+
+    def _close(self, a: float, b: float) -> bool:
+        d = abs(math.fmod(a - b, self.period))
+        return min(d, self.period - d) <= self.TOL * 100
+
+    @property
+    def known(self) -> bool:
+        return self.values is not None
+
+    def after(self, fn, part, angle: float) -> OrientationIState:
+        """Image of this set through the squeeze (or push) function `fn` at `angle`; unknown if
+        `fn` is None."""
+        if fn is None:
+            return OrientationIState(self.period, None)
+        if self.values is None:
+            offset = 1e-4 * (math.sqrt(5) - 1) / 2
+            samples = offset + np.arange(self.SAMPLES) * (2 * math.pi / self.SAMPLES)
+        else:
+            samples = np.array(self.values)
+        finals = np.asarray(fn(list(part), samples, angle), dtype=float).reshape(-1)
+        return self._set(finals)
+
+    def with_values(self, values) -> OrientationIState:
+        return self._set(values)
+
+    def equals(self, orientations) -> bool:
+        """Same finite set as `orientations`, modulo the period."""
+        if self.values is None:
+            return False
+        other = self._set(orientations).values
+        if len(other) != len(self.values):
+            return False
+        return all(any(self._close(a, b) for b in other) for a in self.values)
+
+
+__all__ = [
+    "CIRCUMSCRIBE",
+    "OrientationIState",
+    "PositionIState",
+    "QUAD_SEGS",
+    "push_function",
+    "safe_buffer",
+    "safe_disc",
+    "squeeze_function",
+]

@@ -1,0 +1,171 @@
+"""A simulated robot implementing the `Robot` protocol, for testing compiled programs.
+
+Reach programs: keeps a true position (uniform in the start region unless `start` is given)
+and moves it exactly with `compliant` under a nature choosing the actual direction in the
+control cone; readings carry sensing noise of norm <= epsilon. Squeeze programs: keeps a true
+part orientation (uniform at random unless given) and applies the squeeze physics.
+
+Natures (seeded, reproducible):
+
+* "random": v uniform in K, switching at exponential random times; noise uniform in the disc.
+* "extremes": v = u +- theta, switching at random times; noise uniform in the disc.
+* "adversarial": v sticks wherever some v in K can stick and otherwise the extreme of K making
+  the least progress toward the task goal (see `compliant.Nature`); noise of norm epsilon
+  pointing toward the goal (the reading is as misleading as allowed).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+import shapely.ops
+from shapely.geometry import Point
+from shapely.geometry.base import BaseGeometry
+
+from .compliant import NATURES, Contact, Nature, _advance, locate_contact
+from .program import Program
+from .robot import Reading
+from .world import World
+
+
+def sample_region(region: BaseGeometry, rng: np.random.Generator, world: World | None = None):
+    """A point uniform in `region` (area), or along it if it has no area, or one of its points."""
+    if world is not None:
+        region = region.intersection(world.free_space)
+    if region.is_empty:
+        raise ValueError("cannot sample an empty start region")
+    if region.area > 0:
+        x0, y0, x1, y1 = region.bounds
+        shapely.prepare(region)
+        for _ in range(1000):
+            xy = np.column_stack([rng.uniform(x0, x1, 256), rng.uniform(y0, y1, 256)])
+            ok = shapely.covers(region, shapely.points(xy))
+            if ok.any():
+                q = xy[int(np.argmax(ok))]
+                return (float(q[0]), float(q[1]))
+        c = region.representative_point()
+        return (c.x, c.y)
+    if region.length > 0:
+        lines = [g for g in shapely.get_parts(region) if g.length > 0]
+        lengths = np.array([g.length for g in lines])
+        g = lines[int(rng.choice(len(lines), p=lengths / lengths.sum()))]
+        q = g.interpolate(float(rng.uniform(0, g.length)))
+        return (q.x, q.y)
+    pts = shapely.get_coordinates(region)
+    q = pts[int(rng.integers(len(pts)))]
+    return (float(q[0]), float(q[1]))
+
+
+class Simulator:
+    """Simulated robot. `program_or_world`: a Program (reach / squeeze / push) or a World."""
+
+    def __init__(self, program_or_world: Program | World, *, nature: str = "random", seed=None,
+                 start=None, switch_time: float | None = None, orientation: float | None = None):
+        if nature not in NATURES:
+            raise ValueError(f"unknown nature {nature!r}; expected one of {NATURES}")
+        self.nature = nature
+        self.rng = np.random.default_rng(seed)
+        if isinstance(program_or_world, Program):
+            self.program: Program | None = program_or_world
+            self.world = program_or_world.world
+        else:
+            self.program = None
+            self.world = program_or_world
+        self.goal = self.program.goal if self.program is not None else None
+        self.time = 0.0
+        self.position: tuple[float, float] | None = None
+        self.contact: Contact | None = None
+        self.orientation: float | None = None
+        self.history: list[tuple[float, float, float]] = []
+        if self.world is not None:
+            if start is None:
+                region = self.program.start if self.program is not None and self.program.start is not None \
+                    else self.world.free_space
+                start = sample_region(region, self.rng, self.world)
+            self.position = (float(start[0]), float(start[1]))
+            self.contact = locate_contact(self.world, self.position)
+            self.history.append((0.0, *self.position))
+            self.switch_time = 0.05 * self.world.size if switch_time is None else float(switch_time)
+        if self.program is not None and self.program.part is not None:
+            self.orientation = float(self.rng.uniform(0, 2 * math.pi)) if orientation is None else float(orientation)
+        self._v: float | None = None
+        self._u: float | None = None
+        self._hold_left = 0.0
+
+    # ------------------------------------------------------------------ motion
+    def move(self, direction: float, duration: float) -> Reading:
+        if self.world is None or self.position is None:
+            raise RuntimeError("this simulator has no world to move in")
+        w = self.world
+        if direction != self._u:
+            self._u, self._hold_left = direction, 0.0
+        nat = Nature(self.nature, direction, w.control_error, self.rng, self.switch_time, self.goal)
+        x0, y0 = self.position
+        moved = False
+        left = float(duration)
+        events = 0
+        while left > 1e-15:
+            events += 1
+            if self._hold_left <= 0.0 or self.nature == "adversarial":
+                self._v, self._hold_left = nat.choose(w, self.position, self.contact)
+                self._hold_left = max(self._hold_left, 1e-9 * max(w.size, 1.0))
+            seg = min(self._hold_left, left)
+            pts, self.contact, stuck = _advance(w, self.position, self.contact, self._v, seg,
+                                                self.nature == "adversarial")
+            if stuck:
+                elapsed = seg  # at rest for the rest of this hold
+            elif self.nature == "adversarial" and pts[-1][0] > 0:
+                elapsed = min(seg, pts[-1][0])  # stopped early at a new contact: re-decide
+            else:
+                elapsed = seg
+            p = (pts[-1][1], pts[-1][2])
+            if any(math.hypot(q[1] - x0, q[2] - y0) > w.tolerance for q in pts):
+                moved = True
+            self.position = p
+            self._hold_left -= elapsed
+            left -= elapsed
+            self.time += elapsed
+            if events > 100000:
+                break
+        self.history.append((self.time, *self.position))
+        return Reading(self._sense(), moved)
+
+    def _sense(self) -> tuple[float, float]:
+        eps = self.world.sensing_error
+        x, y = self.position
+        if eps <= 0:
+            return (x, y)
+        if self.nature == "adversarial" and self.goal is not None and not self.goal.is_empty:
+            q = shapely.ops.nearest_points(self.goal, Point(x, y))[0]
+            dx, dy = q.x - x, q.y - y
+            d = math.hypot(dx, dy)
+            r = eps * (1 - 1e-9)
+            if d > 1e-12:
+                return (x + r * dx / d, y + r * dy / d) if d > r else (q.x, q.y)
+        r = eps * math.sqrt(float(self.rng.random()))
+        a = float(self.rng.uniform(0, 2 * math.pi))
+        return (x + r * math.cos(a), y + r * math.sin(a))
+
+    # ------------------------------------------------------------------ part manipulation
+    def squeeze(self, angle: float) -> None:
+        self._manipulate("simulate_squeeze", angle)
+
+    def push(self, angle: float) -> None:
+        self._manipulate("simulate_push", angle)
+
+    def _manipulate(self, name: str, angle: float) -> None:
+        if self.program is None or self.program.part is None or self.orientation is None:
+            raise RuntimeError("this simulator has no part to manipulate")
+        try:
+            from . import squeeze_physics  # noqa: PLC0415
+        except ImportError as exc:
+            raise RuntimeError("mplan.runtime.squeeze_physics is not available") from exc
+        fn = getattr(squeeze_physics, name, None)
+        if fn is None:
+            raise RuntimeError(f"squeeze_physics has no {name}")
+        self.orientation = float(fn(list(self.program.part), self.orientation, angle))
+
+
+__all__ = ["Simulator", "sample_region"]
