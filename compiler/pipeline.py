@@ -1,0 +1,200 @@
+"""The compile pipeline: lint -> solve -> verify, per task, into verified plans.
+
+Each task becomes a `CompiledTask`: the runtime `Program` (what the generated script runs)
+and the plan document entry (what `--emit json` prints). A task whose planner finds nothing,
+or whose plan fails verification, becomes a diagnostic at the task's span instead; nothing of
+a failed compile is ever written.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from shapely.geometry import mapping
+
+from mplan.runtime.program import MotionCommand, Program, Push, Squeeze
+
+from .diagnostics import Diagnostic
+from .geometry import goal_geometry, scene_world, start_geometry
+from .lint import LintResult, lint_file
+from .model import PlanFile, Task
+
+PLAN_FORMAT = "mplan-plan/1"
+
+
+@dataclass(frozen=True)
+class CompiledTask:
+    name: str
+    kind: str
+    program: Program
+    document: dict  # the task's entry in the JSON plan document
+
+
+@dataclass(frozen=True)
+class CompileResult:
+    lint: LintResult
+    tasks: tuple[CompiledTask, ...]
+    diagnostics: tuple[Diagnostic, ...]  # lint diagnostics plus planning failures
+
+    @property
+    def ok(self) -> bool:
+        return not any(d.is_error for d in self.diagnostics)
+
+    def document(self) -> dict:
+        plan = self.lint.plan
+        return {
+            "format": PLAN_FORMAT,
+            "source": self.lint.path,
+            "units": plan.unit_name if plan else "unitless",
+            "tasks": [t.document for t in self.tasks],
+        }
+
+
+class UnknownTask(LookupError):
+    pass
+
+
+def select_tasks(plan: PlanFile, name: str | None) -> tuple[Task, ...]:
+    if name is None:
+        return plan.tasks
+    task = plan.task(name)
+    if task is None:
+        known = ", ".join(t.name.text for t in plan.tasks) or "none"
+        raise UnknownTask(f"no task '{name}' in {plan.path} (tasks: {known})")
+    return (task,)
+
+
+def compile_file(path: str, task: str | None = None, *, samples: int = 10000,
+                 runs_per_step: int = 1000, seed: int = 0) -> CompileResult:
+    lint = lint_file(path)
+    if lint.errors or lint.plan is None:
+        return CompileResult(lint, (), lint.diagnostics)
+    plan = lint.plan
+    compiled: list[CompiledTask] = []
+    failures: list[Diagnostic] = []
+    for t in select_tasks(plan, task):
+        try:
+            compiled.append(compile_task(plan, t, samples=samples, runs_per_step=runs_per_step,
+                                         seed=seed))
+        except PlanningFailure as e:
+            failures.append(Diagnostic(e.code, e.message, t.name.span, hint=e.hint))
+    return CompileResult(lint, tuple(compiled), lint.diagnostics + tuple(failures))
+
+
+class PlanningFailure(Exception):
+    def __init__(self, code: str, message: str, hint: str | None = None):
+        super().__init__(message)
+        self.code, self.message, self.hint = code, message, hint
+
+
+def compile_task(plan: PlanFile, task: Task, **options) -> CompiledTask:
+    if task.kind == "reach":
+        return _compile_reach(plan, task, **options)
+    if task.kind in ("squeeze", "push"):
+        return _compile_orient(plan, task, **options)
+    raise PlanningFailure("E204", f"task '{task.name.text}' has no kind")
+
+
+# ---- orient tasks (squeeze, push) ----------------------------------------------------------
+
+def _compile_orient(plan: PlanFile, task: Task, *, samples: int, seed: int, **_) -> CompiledTask:
+    from .solvers import squeeze as squeeze_solver
+    from .verify import squeeze as squeeze_verify
+
+    part = plan.part(task.part.text)
+    vertices = part.polygon.coords
+    gripper_error = task.gripper_error.radians if task.gripper_error else 0.0
+    kind = task.kind
+    try:
+        if kind == "push":
+            from .solvers import push as push_solver
+            center = part.center.xy if part.center else None
+            result = push_solver.plan_push(vertices, center=center, gripper_error_rad=gripper_error)
+            verified = push_solver.verify_push_plan(vertices, result, center=center,
+                                                    samples=samples, seed=seed)
+        else:
+            result = squeeze_solver.plan_squeeze(vertices, gripper_error_rad=gripper_error)
+            verified = squeeze_verify.verify_squeeze_plan(vertices, result, samples=samples, seed=seed)
+    except squeeze_solver.NoPlan as e:
+        raise PlanningFailure("E700", f"no {kind} plan for task '{task.name.text}': {e}") from e
+    except squeeze_solver.DegeneratePart as e:
+        raise PlanningFailure("E700", f"part '{part.name.text}' cannot be oriented: {e}") from e
+    except squeeze_verify.VerificationFailed as e:
+        raise PlanningFailure("E701", f"the {kind} plan for task '{task.name.text}' failed "
+                                      f"verification: {e}") from e
+    step_type = Push if kind == "push" else Squeeze
+    program = Program(
+        task=task.name.text, kind=kind,
+        steps=tuple(step_type(s.angle_rad) for s in verified.steps),
+        part=tuple(vertices), period=verified.period_rad,
+        final_orientations=tuple(verified.final_orientations_rad),
+        verification=verified.verification,
+    )
+    document = {
+        "name": task.name.text,
+        "kind": kind,
+        "part": part.name.text,
+        "steps": [{"action": kind, "angle_deg": _deg(s.angle_rad)} for s in verified.steps],
+        "final_orientations_deg": [_deg(a) for a in verified.final_orientations_rad],
+        "period_deg": _deg(verified.period_rad),
+        "margin_deg": _deg(verified.margin_rad),
+        "gripper_error_deg": _deg(gripper_error),
+        "verification": verified.verification,
+    }
+    return CompiledTask(task.name.text, kind, program, document)
+
+
+# ---- reach tasks ---------------------------------------------------------------------------
+
+def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int, **_) -> CompiledTask:
+    from .solvers import preimage
+    from .verify import reach as reach_verify
+
+    scene = plan.scene(task.scene.text)
+    world = scene_world(scene)
+    start, goal = start_geometry(task), goal_geometry(task)
+    try:
+        result = preimage.plan_reach(world, start, goal, directions_rad=task.direction_angles(),
+                                     max_steps=task.step_limit(), termination=task.termination())
+        verified = reach_verify.verify_reach_plan(world, start, goal, result,
+                                                  runs_per_step=runs_per_step, seed=seed)
+    except preimage.NoPlan as e:
+        raise PlanningFailure("E700", f"no plan for task '{task.name.text}': {e}") from e
+    except reach_verify.VerificationFailed as e:
+        raise PlanningFailure("E701", f"the plan for task '{task.name.text}' failed "
+                                      f"verification: {e}") from e
+    program = Program(
+        task=task.name.text, kind="reach",
+        steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable)
+                    for s in verified.steps),
+        world=world, start=start, goal=goal, verification=verified.verification,
+    )
+    document = {
+        "name": task.name.text,
+        "kind": "reach",
+        "scene": scene.name.text,
+        "start": mapping(start),
+        "goal": mapping(goal),
+        "steps": [{
+            "action": "move",
+            "direction_deg": _deg(s.direction_rad),
+            "termination": _termination(s, world),
+            "subgoal": mapping(s.subgoal),
+            "preimage": mapping(s.preimage),
+        } for s in verified.steps],
+        "verification": verified.verification,
+    }
+    return CompiledTask(task.name.text, "reach", program, document)
+
+
+def _termination(step, world) -> dict:
+    if step.termination == "sense":
+        return {"type": "sense", "sensing_error": world.sensing_error}
+    return {"type": "stick"}
+
+
+def _deg(rad: float) -> float:
+    """Degrees, rounded to 1e-9 so that output is stable across platforms."""
+    d = math.degrees(rad)
+    return round(d, 9) + 0.0
