@@ -1,0 +1,261 @@
+"""Quasi-static simulation of squeezing (parallel jaws) and pushing (one fence).
+
+This module is the *independent* physical model used by the built-in simulator
+and by plan verification.  It deliberately shares no code with the planner
+(``mplan.compiler.solvers.squeeze``): it has its own convex hull, finds the
+contact vertices by projecting the hull vertices onto the squeeze direction, and
+moves the part by simulating the rotation, not by looking anything up in the
+planner's squeeze function.  Only numpy is used; it never imports the compiler.
+
+Model (Goldberg): frictionless jaws, quasi-static motion.  With
+``alpha = angle - orientation`` the width of the part along the squeeze
+direction is ``D(alpha) = max_i v_i . e(alpha) - min_i v_i . e(alpha)`` (``v_i``
+the vertices in the declared pose, ``e(a) = (cos a, sin a)``).  The part turns
+in the direction in which the width decreases until it cannot decrease any
+more; it then rests at ``orientation' = angle - alpha_final``.
+
+The descent is simulated with rotation steps of at most ``MAX_STEP`` radians
+that never cross a contact change (an edge becoming parallel to a jaw), so the
+contact pair, and therefore the width ``w . e(alpha)`` for the vertex
+difference ``w``, is known exactly during every step.  At every step the rate
+of change of the width is re-evaluated; at a contact change the rate on the far
+side decides whether the part keeps turning or comes to rest.  Should the rate
+ever change sign inside a step, the rest angle is refined by bisection on the
+rate.  The final angle is exact up to floating point (no step-size error).
+
+For pushing, ``D`` is replaced by the radius function
+``R(alpha) = max_i (v_i - c) . e(alpha)`` about the centre of mass ``c``
+(period ``2 pi`` instead of ``pi``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "REL_TOL",
+    "MAX_STEP",
+    "convex_hull",
+    "squeeze_width",
+    "simulate_squeeze",
+    "simulate_squeeze_many",
+    "simulate_push",
+    "simulate_push_many",
+]
+
+#: Tolerance relative to the part's size (bounding-box diagonal); rates of
+#: change of the width below ``REL_TOL * size`` count as zero.
+REL_TOL = 1e-9
+#: Largest rotation step of the simulated descent (radians).
+MAX_STEP = 0.05
+
+_PROJ_CHUNK = 2_000_000  # max elements of one projection matrix
+
+
+def convex_hull(vertices) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain), collinear points dropped."""
+    pts = np.asarray(vertices, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
+        raise ValueError("a part needs at least three (x, y) vertices")
+    if not np.isfinite(pts).all():
+        raise ValueError("part vertices must be finite")
+    size = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+    if size == 0.0:
+        raise ValueError("part has zero size")
+    tol = REL_TOL * size
+    pts = np.unique(pts, axis=0)
+    seq = [tuple(p) for p in pts.tolist()]
+
+    def chain(points):
+        out: list[tuple[float, float]] = []
+        for px, py in points:
+            while len(out) >= 2:
+                (ox, oy), (ax, ay) = out[-2], out[-1]
+                cross = (ax - ox) * (py - oy) - (ay - oy) * (px - ox)
+                if cross <= tol * math.hypot(px - ox, py - oy):
+                    out.pop()
+                else:
+                    break
+            out.append((px, py))
+        return out
+
+    lower = chain(seq)
+    upper = chain(seq[::-1])
+    hull = np.array(lower[:-1] + upper[:-1], dtype=float)
+    if len(hull) < 3:
+        raise ValueError("part is degenerate (collinear vertices)")
+    return hull
+
+
+class _DescentModel:
+    """Piecewise description of a support-type function of alpha, built from projections."""
+
+    def __init__(self, hull: np.ndarray, period: float, center=None):
+        self.hull = hull
+        self.period = period
+        size = float(np.hypot(*(hull.max(axis=0) - hull.min(axis=0))))
+        self.tol = REL_TOL * size
+        edges = np.roll(hull, -1, axis=0) - hull
+        # contact changes: an edge normal points along the squeeze/push direction
+        normals = np.arctan2(edges[:, 1], edges[:, 0]) - math.pi / 2
+        kinks = np.unique(np.mod(normals, period))
+        self.kinks = kinks
+        lifted = np.append(kinks, kinks[0] + period)
+        self.lifted = lifted
+        mids = 0.5 * (lifted[:-1] + lifted[1:])
+        # contact vertices in the middle of each piece, by projecting every vertex
+        n = len(hull)
+        w = np.empty((len(mids), 2))
+        chunk = max(1, _PROJ_CHUNK // n)
+        for s in range(0, len(mids), chunk):
+            m = mids[s : s + chunk]
+            proj = np.cos(m)[:, None] * hull[None, :, 0] + np.sin(m)[:, None] * hull[None, :, 1]
+            top = hull[np.argmax(proj, axis=1)]
+            if center is None:
+                w[s : s + chunk] = top - hull[np.argmin(proj, axis=1)]
+            else:
+                w[s : s + chunk] = top - np.asarray(center, dtype=float)
+        self.w = w
+        # rate of change d/dalpha of the function at the start and end of each piece
+        self.d_start = self._rate(np.arange(len(w)), lifted[:-1])
+        self.d_end = self._rate(np.arange(len(w)), lifted[1:])
+
+    def _rate(self, piece, alpha):
+        w = self.w[piece]
+        return -w[:, 0] * np.sin(alpha) + w[:, 1] * np.cos(alpha)
+
+    def value(self, alpha):
+        """The function itself, by direct projection of all vertices (for tests)."""
+        a = np.atleast_1d(np.asarray(alpha, dtype=float))
+        proj = np.cos(a)[:, None] * self.hull[None, :, 0] + np.sin(a)[:, None] * self.hull[None, :, 1]
+        return proj.max(axis=1) - proj.min(axis=1)
+
+    def descend(self, alpha0: np.ndarray) -> np.ndarray:
+        """Quasi-static descent from each alpha0; returns the rest angles (continuous lift)."""
+        kinks, lifted, period, tol = self.kinks, self.lifted, self.period, self.tol
+        npieces = len(kinks)
+        alpha0 = np.asarray(alpha0, dtype=float)
+        lap = np.floor((alpha0 - kinks[0]) / period)
+        pos = alpha0 - lap * period
+        piece = np.clip(np.searchsorted(kinks, pos, side="right") - 1, 0, npieces - 1)
+        rate0 = self._rate(piece, pos)
+        # move against the gradient; at an exact maximum (rate 0) turn towards +alpha
+        direction = np.where(rate0 > 0, -1.0, 1.0)
+        active = np.ones(alpha0.shape, dtype=bool)
+        max_iter = 4 * (npieces + int(period / MAX_STEP) + 10)
+        for _ in range(max_iter):
+            idx = np.flatnonzero(active)
+            if idx.size == 0:
+                break
+            p, x, d = piece[idx], pos[idx], direction[idx]
+            fwd = d > 0
+            edge = np.where(fwd, lifted[p + 1], lifted[p])
+            dist = np.abs(edge - x)
+            step = np.minimum(MAX_STEP, dist)
+            reached = dist <= MAX_STEP
+            target = np.where(reached, edge, x + d * step)
+            # rate of width change along the direction of travel, end of this step
+            g = d * self._rate(p, target)
+            smooth_stop = (~reached) & (g >= -tol)
+            if smooth_stop.any():  # rate changed sign inside a piece: refine by bisection
+                lo, hi = x[smooth_stop].copy(), target[smooth_stop].copy()
+                ps, ds = p[smooth_stop], d[smooth_stop]
+                for _ in range(80):
+                    mid = 0.5 * (lo + hi)
+                    descending = ds * self._rate(ps, mid) < -tol
+                    lo = np.where(descending, mid, lo)
+                    hi = np.where(descending, hi, mid)
+                target[smooth_stop] = 0.5 * (lo + hi)
+            new_pos = target
+            new_piece = p.copy()
+            stop = smooth_stop.copy()
+            at_kink = reached & ~smooth_stop
+            if at_kink.any():
+                k_idx = np.flatnonzero(at_kink)
+                pk, dk = p[k_idx], d[k_idx]
+                nxt = np.where(dk > 0, pk + 1, pk - 1)
+                wrap_up = nxt >= npieces
+                wrap_dn = nxt < 0
+                nxt = np.where(wrap_up, 0, np.where(wrap_dn, npieces - 1, nxt))
+                # rate on the far side of the contact change, in the travel direction
+                far = np.where(dk > 0, self.d_start[nxt], -self.d_end[nxt])
+                rest = far > tol
+                stop[k_idx[rest]] = True
+                go = k_idx[~rest]
+                new_piece[go] = nxt[~rest]
+                shift = np.where(wrap_up, -period, np.where(wrap_dn, period, 0.0))[~rest]
+                new_pos[go] = new_pos[go] + shift
+                lap[idx[go]] += -shift / period
+            pos[idx] = new_pos
+            piece[idx] = new_piece
+            active[idx[stop]] = False
+        else:  # pragma: no cover - the width function always has a minimum
+            raise RuntimeError("quasi-static descent did not come to rest")
+        return pos + lap * period
+
+
+def _model(vertices, period, center=None) -> _DescentModel:
+    return _DescentModel(convex_hull(vertices), period, center)
+
+
+def squeeze_width(vertices, orientation_rad, angle_rad) -> np.ndarray:
+    """Width of the part (rotated by ``orientation_rad``) along the squeeze direction."""
+    pts = np.asarray(vertices, dtype=float)
+    x = np.atleast_1d(np.asarray(orientation_rad, dtype=float))
+    c, s = np.cos(x), np.sin(x)
+    # rotate the vertices, then project onto the squeeze direction
+    rx = c[:, None] * pts[None, :, 0] - s[:, None] * pts[None, :, 1]
+    ry = s[:, None] * pts[None, :, 0] + c[:, None] * pts[None, :, 1]
+    proj = rx * math.cos(angle_rad) + ry * math.sin(angle_rad)
+    return proj.max(axis=1) - proj.min(axis=1)
+
+
+def simulate_squeeze_many(vertices, orientations, angle) -> np.ndarray:
+    """Final orientations (radians, [0, 2 pi)) after one squeeze at world angle ``angle``.
+
+    ``orientations`` is an array of initial orientations; ``angle`` is a scalar or
+    an array broadcastable to it (one squeeze angle per run, e.g. with errors).
+    """
+    model = _model(vertices, math.pi)
+    x = np.asarray(orientations, dtype=float)
+    u = np.broadcast_to(np.asarray(angle, dtype=float), x.shape)
+    alpha = model.descend(u - x)
+    return np.mod(u - alpha, 2 * math.pi)
+
+
+def simulate_squeeze(vertices, orientation_rad: float, angle_rad: float) -> float:
+    """Final orientation after squeezing a part in ``orientation_rad`` at ``angle_rad``."""
+    return float(simulate_squeeze_many(vertices, np.array([orientation_rad]), angle_rad)[0])
+
+
+def polygon_centroid(vertices) -> np.ndarray:
+    """Area centroid of the (simple) polygon as given, not of its hull."""
+    p = np.asarray(vertices, dtype=float)
+    q = np.roll(p, -1, axis=0)
+    cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
+    area = cross.sum() / 2
+    if abs(area) == 0.0:
+        raise ValueError("polygon has zero area")
+    cx = ((p[:, 0] + q[:, 0]) * cross).sum() / (6 * area)
+    cy = ((p[:, 1] + q[:, 1]) * cross).sum() / (6 * area)
+    return np.array([cx, cy])
+
+
+def simulate_push_many(vertices, orientations, angle, center=None) -> np.ndarray:
+    """Final orientations after one push by a fence approaching from world direction ``angle``.
+
+    The part turns so that its radius function about ``center`` (default: the area
+    centroid of the polygon) in the direction ``angle - orientation`` decreases.
+    """
+    c = polygon_centroid(vertices) if center is None else np.asarray(center, dtype=float)
+    model = _model(vertices, 2 * math.pi, center=c)
+    x = np.asarray(orientations, dtype=float)
+    u = np.broadcast_to(np.asarray(angle, dtype=float), x.shape)
+    alpha = model.descend(u - x)
+    return np.mod(u - alpha, 2 * math.pi)
+
+
+def simulate_push(vertices, orientation_rad: float, angle_rad: float, center=None) -> float:
+    return float(simulate_push_many(vertices, np.array([orientation_rad]), angle_rad, center)[0])
