@@ -1,0 +1,681 @@
+"""Exact strong backprojections SB(G, u) of compliant motion (LMT / Erdmann), via a ray arrangement.
+
+Construction (exact up to floating-point snap rounding; see docs/preimage.md):
+
+Every non-stuck motion under a command u with theta < 90 deg is monotone: free motion and sliding
+on a non-sticking edge increase u.x at a rate bounded below, and sliding on an edge where both
+tangential directions are possible implies that sticking is possible there. So a trajectory
+either touches the goal or ends stuck at a *bad* point (a sticking edge point or sticking vertex
+outside the goal); the free-space box has walls, so nothing escapes. Hence
+
+    SB(G, u) = closed free space  minus  D,   D = weak backprojection of the bad set avoiding G.
+
+The boundary of D lies on (i) free-space edges, (ii) goal boundaries and (iii) rays in the two
+reversed extreme directions -(u +- theta) cast from every critical point: free-space vertices
+(blocking and sticking vertices), goal endpoints / vertices, and, recursively, every point where
+such a ray lands on an edge (a change of D along the edge propagates into free space by the
+reflected reversed ray; Erdmann's "trace from the goal edges" generalised to several obstacles and
+region goals). We cast all of them (a superset is harmless), node them with the edges and goals
+(shapely snap-rounding), and polygonize: D is uniform on every open face, every edge piece and
+every vertex of the arrangement. Cells are linked by the motions the mechanics allow (a face
+exits across a side when some v in K crosses it; a face pushes into an edge piece; an edge piece
+breaks contact into its face and slides along the edge in its possible directions; vertices
+stick, slide off or leave into the face sectors met by K) and D is the set of cells from which a
+bad cell is reachable, goal cells being absorbing. The same engine in forward mode (rays in +d,
+reflected forward) gives exact forward projections (`forward.py`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import (
+    GeometryCollection,
+    LinearRing,
+    LineString,
+    MultiLineString,
+    MultiPoint,
+    MultiPolygon,
+    Point,
+    Polygon,
+)
+from shapely.geometry.base import BaseGeometry
+
+from mplan.runtime import mechanics as mech
+from mplan.runtime.world import World
+
+#: Safety cap on the number of cast rays (reflections included).
+MAX_RAYS = 400_000
+
+EMPTY = GeometryCollection()
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry helpers
+
+
+def split_geometry(g: BaseGeometry | None) -> tuple[list[Polygon], list[LineString], list[Point]]:
+    """Flatten a geometry into its polygons, line strings and points (empties dropped)."""
+    polys: list[Polygon] = []
+    lines: list[LineString] = []
+    points: list[Point] = []
+
+    def walk(h):
+        if h is None or h.is_empty:
+            return
+        if isinstance(h, Polygon):
+            polys.append(h)
+        elif isinstance(h, LinearRing):
+            lines.append(LineString(h.coords))
+        elif isinstance(h, LineString):
+            lines.append(h)
+        elif isinstance(h, Point):
+            points.append(h)
+        elif hasattr(h, "geoms"):
+            for k in h.geoms:
+                walk(k)
+
+    walk(g)
+    return polys, lines, points
+
+
+def grid_size(world: World) -> float:
+    """Snap-rounding grid: a power of ten near 1e-9 of the scene's size."""
+    return 10.0 ** math.floor(math.log10(max(world.size, 1.0) * 1e-9))
+
+
+def combine(polys=(), lines=(), points=()) -> BaseGeometry:
+    """A single geometry: polygonal part, merged lines, points not already covered."""
+    parts: list[BaseGeometry] = []
+    region = shapely.union_all(list(polys)) if polys else EMPTY
+    if not region.is_empty:
+        parts.append(region)
+    if lines:
+        merged = shapely.line_merge(shapely.union_all(list(lines)))
+        if not merged.is_empty:
+            parts.append(merged)
+    pts = [p for p in points if not any(q.distance(p) < 1e-12 for q in parts)]
+    if pts:
+        parts.append(MultiPoint(pts) if len(pts) > 1 else pts[0])
+    if not parts:
+        return EMPTY
+    if len(parts) == 1:
+        return parts[0]
+    return GeometryCollection(parts)
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _sector_meets(start, width, lo, hi, eps=1e-9):
+    """Does the CCW sector [start, start + width] meet the arc [lo, hi] in positive measure?"""
+    two_pi = 2 * math.pi
+    a = (lo - start) % two_pi
+    span = hi - lo
+    return a < width - eps or a + span > two_pi + eps
+
+
+# --------------------------------------------------------------------------------------------
+# The arrangement and its cell graph
+
+
+@dataclass
+class Arrangement:
+    """Cells of the ray arrangement for one command and the motion graph between them.
+
+    Cells 0..F-1 are faces (`faces`), F..F+P-1 edge pieces (`pieces`: (edge index, LineString)),
+    then the free-space vertices (`world.vertices` order), then one goal sink.
+    """
+
+    world: World
+    u: float
+    faces: list[Polygon]
+    pieces: list[tuple[int, LineString]]
+    n_vertices: int
+    succ: list[list[int]]
+    goal: np.ndarray  # bool per cell
+    start: np.ndarray  # bool per cell
+    bad: np.ndarray  # bool per cell (sticking, not goal)
+    stick: np.ndarray  # bool per cell: sticking possible (goal or not)
+    n_rays: int = 0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.faces)
+
+    @property
+    def n_pieces(self) -> int:
+        return len(self.pieces)
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.succ)
+
+    def cell_geometry(self, c: int) -> BaseGeometry:
+        f, p = self.n_faces, self.n_pieces
+        if c < f:
+            return self.faces[c]
+        if c < f + p:
+            return self.pieces[c - f][1]
+        if c < f + p + self.n_vertices:
+            return Point(self.world.vertices[c - f - p].point)
+        return EMPTY
+
+    def geometry_of(self, mask: np.ndarray) -> tuple[list[Polygon], list[LineString], list[Point]]:
+        f, p = self.n_faces, self.n_pieces
+        idx = np.flatnonzero(mask)
+        polys = [self.faces[i] for i in idx if i < f]
+        lines = [self.pieces[i - f][1] for i in idx if f <= i < f + p]
+        pts = [Point(self.world.vertices[i - f - p].point) for i in idx
+               if f + p <= i < f + p + self.n_vertices]
+        return polys, lines, pts
+
+    def forward_closure(self, seeds: np.ndarray) -> np.ndarray:
+        seen = seeds.copy()
+        q = deque(np.flatnonzero(seeds).tolist())
+        while q:
+            c = q.popleft()
+            for d in self.succ[c]:
+                if not seen[d]:
+                    seen[d] = True
+                    q.append(d)
+        return seen
+
+    def backward_closure(self, seeds: np.ndarray, absorbing: np.ndarray) -> np.ndarray:
+        """Cells from which a seed cell is reachable without passing through an absorbing cell."""
+        pred: list[list[int]] = [[] for _ in range(self.n_cells)]
+        for c, ss in enumerate(self.succ):
+            if absorbing[c]:
+                continue
+            for d in ss:
+                pred[d].append(c)
+        seen = seeds.copy()
+        q = deque(np.flatnonzero(seeds).tolist())
+        while q:
+            c = q.popleft()
+            for d in pred[c]:
+                if not seen[d]:
+                    seen[d] = True
+                    q.append(d)
+        return seen
+
+
+def _edge_arrays(world: World):
+    edges = world.edges
+    A = np.array([e.a for e in edges], dtype=float).reshape(-1, 2)
+    B = np.array([e.b for e in edges], dtype=float).reshape(-1, 2)
+    N = np.array([e.normal for e in edges], dtype=float).reshape(-1, 2)
+    return A, B, N
+
+
+def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, tmin: float):
+    """First edge hit (t > tmin) of each ray: (t, edge index, edge parameter s)."""
+    k = len(origins)
+    out_t = np.full(k, np.inf)
+    out_j = np.full(k, -1, dtype=np.int64)
+    out_s = np.zeros(k)
+    if k == 0 or len(A) == 0:
+        return out_t, out_j, out_s
+    D = B - A
+    chunk = max(1, 4_000_000 // len(A))
+    for i in range(0, k, chunk):
+        O = origins[i:i + chunk, None, :]
+        W = dirs[i:i + chunk, None, :]
+        den = W[..., 0] * D[None, :, 1] - W[..., 1] * D[None, :, 0]
+        AOx = A[None, :, 0] - O[..., 0]
+        AOy = A[None, :, 1] - O[..., 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (AOx * D[None, :, 1] - AOy * D[None, :, 0]) / den
+            s = (AOx * W[..., 1] - AOy * W[..., 0]) / den
+        ok = (np.abs(den) > 1e-14) & (s >= -1e-12) & (s <= 1 + 1e-12) & (t > tmin)
+        t = np.where(ok, t, np.inf)
+        j = np.argmin(t, axis=1)
+        rows = np.arange(len(j))
+        out_t[i:i + chunk] = t[rows, j]
+        out_j[i:i + chunk] = j
+        out_s[i:i + chunk] = s[rows, j]
+    return out_t, out_j, out_s
+
+
+def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry | None = None,
+                      start: BaseGeometry | None = None) -> Arrangement:
+    """Arrangement of edges, goal/start boundaries and the critical rays for command u.
+
+    mode "backward": rays along -(u +- theta) (strong backprojections);
+    mode "forward": rays along +(u +- theta) (forward projections).
+    """
+    theta, alpha = world.control_error, world.friction_angle
+    if not theta < math.pi / 2:
+        raise ValueError("control error must be below 90 degrees")
+    free = world.free_space
+    shapely.prepare(free)
+    tol = world.tolerance
+    g = grid_size(world)
+    sign = -1.0 if mode == "backward" else 1.0
+    dirs = np.array([[math.cos(u - theta), math.sin(u - theta)],
+                     [math.cos(u + theta), math.sin(u + theta)]]) * sign
+    A, B, N = _edge_arrays(world)
+    edges = world.edges
+    m = len(edges)
+    sticking_edge = np.array([mech.can_stick_on_edge(e, u, theta, alpha) for e in edges], bool)
+
+    gpolys, glines, gpoints = split_geometry(goal)
+    spolys, slines, spoints = split_geometry(start)
+    spolys = [p for p in (q.intersection(free) for q in spolys) if not p.is_empty]
+    spolys = split_geometry(GeometryCollection(spolys))[0] if spolys else []
+    goal_lines_geom = shapely.union_all(glines) if glines else EMPTY
+    goal_poly_geom = shapely.union_all(gpolys) if gpolys else EMPTY
+    if not goal_lines_geom.is_empty:
+        shapely.prepare(goal_lines_geom)
+    if not goal_poly_geom.is_empty:
+        shapely.prepare(goal_poly_geom)
+    gl_hit = goal_lines_geom.buffer(10 * tol) if not goal_lines_geom.is_empty else EMPTY
+    if not gl_hit.is_empty:
+        shapely.prepare(gl_hit)
+
+    # Critical points.
+    crit = [v.point for v in world.vertices]
+    for geom in [*gpolys, *spolys]:
+        for ring in [geom.exterior, *geom.interiors]:
+            crit.extend(tuple(c) for c in ring.coords[:-1])
+    for geom in [*glines, *slines]:
+        crit.extend(tuple(c) for c in geom.coords)
+    crit.extend((p.x, p.y) for p in [*gpoints, *spoints])
+    crit_arr = np.array(crit, dtype=float).reshape(-1, 2)
+
+    origins = np.repeat(crit_arr, 2, axis=0)
+    rdirs = np.tile(dirs, (len(crit_arr), 1))
+    ext = 20.0 * g
+    segs: list[np.ndarray] = []
+    seen_hits: set[tuple[int, int]] = set()
+    n_rays = 0
+    first = True
+    while len(origins):
+        n_rays += len(origins)
+        if n_rays > MAX_RAYS:
+            raise RuntimeError(f"backprojection arrangement exceeded {MAX_RAYS} rays")
+        t, j, s = _cast(origins, rdirs, A, B, tol)
+        t = np.where(np.isfinite(t), t, 2.0 * world.size)
+        ends = origins + rdirs * t[:, None]
+        mids = origins + rdirs * (0.5 * t)[:, None]
+        keep = shapely.intersects_xy(free, mids[:, 0], mids[:, 1])
+        if first:
+            # rays of critical points leave from the point itself
+            starts_ = origins
+            first = False
+        else:
+            starts_ = origins - rdirs * ext
+        seg = np.stack([starts_, ends + rdirs * ext], axis=1)[keep]
+        segs.append(seg)
+        # reflections: a ray landing inside an edge starts reversed/forward rays there
+        new_o, new_d = [], []
+        for idx in np.flatnonzero(keep & (j >= 0)):
+            jj, ss = int(j[idx]), float(s[idx])
+            length = edges[jj].length
+            if ss * length <= 10 * tol or (1 - ss) * length <= 10 * tol:
+                continue  # lands on a vertex: the vertex casts its own rays
+            if mode == "backward" and sticking_edge[jj]:
+                continue  # the whole edge is bad (or goal): no change of D along it here
+            h = ends[idx]
+            if mode == "backward" and not gl_hit.is_empty and \
+                    shapely.intersects_xy(gl_hit, h[0], h[1]):
+                continue
+            key = (jj, int(round(ss * 1e9)))
+            if key in seen_hits:
+                continue
+            seen_hits.add(key)
+            for w in dirs:
+                if w[0] * N[jj, 0] + w[1] * N[jj, 1] > 1e-9:
+                    new_o.append(h)
+                    new_d.append(w)
+        origins = np.array(new_o, dtype=float).reshape(-1, 2)
+        rdirs = np.array(new_d, dtype=float).reshape(-1, 2)
+    ray_segs = np.concatenate(segs) if segs else np.zeros((0, 2, 2))
+
+    linework = [free.boundary]
+    if len(ray_segs):
+        linework.append(shapely.multilinestrings(shapely.linestrings(ray_segs)))
+    linework.extend(glines)
+    linework.extend(p.boundary for p in gpolys)
+    linework.extend(slines)
+    linework.extend(p.boundary for p in spolys)
+    noded = shapely.unary_union(linework, grid_size=g)
+    faces_all = np.array(shapely.get_parts(shapely.polygonize(shapely.get_parts(noded))))
+    if len(faces_all):
+        reps = shapely.point_on_surface(faces_all)
+        rx, ry = shapely.get_x(reps), shapely.get_y(reps)
+        inside = shapely.contains_xy(free, rx, ry)
+        faces = faces_all[inside]
+        rx, ry = rx[inside], ry[inside]
+    else:
+        faces = faces_all
+        rx = ry = np.zeros(0)
+    nf = len(faces)
+
+    # Ring segments of all faces.
+    rings, ring_face = shapely.get_rings(faces, return_index=True)
+    coords, coord_ring = shapely.get_coordinates(rings, return_index=True)
+    same = coord_ring[:-1] == coord_ring[1:]
+    i0 = np.flatnonzero(same)
+    p0, p1 = coords[i0], coords[i0 + 1]
+    seg_ring = coord_ring[i0]
+    seg_face = ring_face[seg_ring]
+    is_ext = np.r_[True, ring_face[1:] != ring_face[:-1]] if len(ring_face) else np.zeros(0, bool)
+    area = np.bincount(seg_ring, weights=p0[:, 0] * p1[:, 1] - p1[:, 0] * p0[:, 1],
+                       minlength=len(rings))
+    face_left = (area > 0) ^ ~is_ext
+    dvec = p1 - p0
+    lnorm = np.stack([-dvec[:, 1], dvec[:, 0]], axis=1)
+    mout = np.where(face_left[seg_ring][:, None], -lnorm, lnorm)
+    ang = np.arctan2(mout[:, 1], mout[:, 0])
+    exits = np.abs(_wrap(ang - u)) < math.pi / 2 + theta - 1e-9
+    enters = np.abs(_wrap(ang + math.pi - u)) < math.pi / 2 + theta - 1e-9
+
+    ik0 = np.rint(p0 / g).astype(np.int64)
+    ik1 = np.rint(p1 / g).astype(np.int64)
+    swap = (ik0[:, 0] > ik1[:, 0]) | ((ik0[:, 0] == ik1[:, 0]) & (ik0[:, 1] > ik1[:, 1]))
+    keys = np.where(swap[:, None], np.hstack([ik1, ik0]), np.hstack([ik0, ik1]))
+    nonzero = np.any(ik0 != ik1, axis=1)
+    _, seg_id, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    seg_id = seg_id.ravel()
+    mids = 0.5 * (p0 + p1)
+
+    on_goal_line = np.zeros(len(i0), bool)
+    if not goal_lines_geom.is_empty and len(i0):
+        on_goal_line = shapely.intersects_xy(goal_lines_geom.buffer(10 * tol), mids[:, 0],
+                                             mids[:, 1]) & nonzero
+    start_lines_geom = shapely.union_all(slines) if slines else EMPTY
+    on_start_line = np.zeros(len(i0), bool)
+    if not start_lines_geom.is_empty and len(i0):
+        on_start_line = shapely.intersects_xy(start_lines_geom.buffer(10 * tol), mids[:, 0],
+                                              mids[:, 1]) & nonzero
+
+    # Edge pieces: segments that only one free face has.
+    boundary_occ = np.flatnonzero((counts[seg_id] == 1) & nonzero)
+    edge_lines = [e.segment() for e in edges]
+    tree = shapely.STRtree(edge_lines)
+    bmid = shapely.points(mids[boundary_occ])
+    near = tree.query_nearest(bmid, return_distance=True, all_matches=False)
+    (qi, ti), dist = near
+    piece_edge_occ = np.full(len(boundary_occ), -1, dtype=np.int64)
+    piece_edge_occ[qi] = ti
+    good = (np.asarray(dist) <= 1e3 * g)
+    mask_ok = np.zeros(len(boundary_occ), bool)
+    mask_ok[qi[good]] = True
+    boundary_occ = boundary_occ[mask_ok]
+    piece_edge = piece_edge_occ[mask_ok]
+    npc = len(boundary_occ)
+    nv = len(world.vertices)
+    sink = nf + npc + nv
+    ncell = sink + 1
+    succ: list[list[int]] = [[] for _ in range(ncell)]
+
+    # face -> face across shared segments (or into the goal sink across a goal line)
+    order = np.argsort(seg_id, kind="stable")
+    sid_sorted = seg_id[order]
+    pair_pos = np.flatnonzero((sid_sorted[:-1] == sid_sorted[1:]))
+    for pp in pair_pos:
+        a_, b_ = order[pp], order[pp + 1]
+        if not nonzero[a_]:
+            continue
+        fa, fb = int(seg_face[a_]), int(seg_face[b_])
+        if on_goal_line[a_]:
+            if exits[a_]:
+                succ[fa].append(sink)
+            if exits[b_]:
+                succ[fb].append(sink)
+            continue
+        if exits[a_]:
+            succ[fa].append(fb)
+        if exits[b_]:
+            succ[fb].append(fa)
+
+    # pieces
+    pieces: list[tuple[int, LineString]] = []
+    piece_param = np.zeros(npc)
+    for k, occ in enumerate(boundary_occ):
+        jj = int(piece_edge[k])
+        e = edges[jj]
+        a_, b_ = p0[occ], p1[occ]
+        ta = (a_[0] - e.a[0]) * e.tangent[0] + (a_[1] - e.a[1]) * e.tangent[1]
+        tb = (b_[0] - e.a[0]) * e.tangent[0] + (b_[1] - e.a[1]) * e.tangent[1]
+        if ta > tb:
+            a_, b_, ta, tb = b_, a_, tb, ta
+        pieces.append((jj, LineString([tuple(a_), tuple(b_)])))
+        piece_param[k] = 0.5 * (ta + tb)
+        cell = nf + k
+        f = int(seg_face[occ])
+        if exits[occ]:
+            succ[f].append(cell)
+        if mech.can_break_contact(e, u, theta):
+            succ[cell].append(f)
+
+    vstart = {}  # edge -> vertex at its a end
+    vend = {}
+    for vi, v in enumerate(world.vertices):
+        vstart[v.outgoing] = vi
+        vend[v.incoming] = vi
+    slide = [mech.possible_slide_directions(e, u, theta, alpha) for e in edges]
+    first_piece: dict[int, int] = {}
+    last_piece: dict[int, int] = {}
+    if npc:
+        ordp = np.lexsort((piece_param, piece_edge))
+        for a_, b_ in zip(ordp[:-1], ordp[1:], strict=False):
+            if piece_edge[a_] == piece_edge[b_]:
+                jj = int(piece_edge[a_])
+                if 1 in slide[jj]:
+                    succ[nf + a_].append(nf + b_)
+                if -1 in slide[jj]:
+                    succ[nf + b_].append(nf + a_)
+        for k in ordp:
+            jj = int(piece_edge[k])
+            first_piece.setdefault(jj, int(k))
+            last_piece[jj] = int(k)
+    for jj in range(m):
+        if jj in first_piece and -1 in slide[jj] and jj in vstart:
+            succ[nf + first_piece[jj]].append(nf + npc + vstart[jj])
+        if jj in last_piece and 1 in slide[jj] and jj in vend:
+            succ[nf + last_piece[jj]].append(nf + npc + vend[jj])
+    for vi, v in enumerate(world.vertices):
+        cell = nf + npc + vi
+        if v.outgoing in first_piece and 1 in slide[v.outgoing]:
+            succ[cell].append(nf + first_piece[v.outgoing])
+        if v.incoming in last_piece and -1 in slide[v.incoming]:
+            succ[cell].append(nf + last_piece[v.incoming])
+
+    # vertices <-> faces through the face's sector at the vertex
+    vkey = {}
+    for vi, v in enumerate(world.vertices):
+        vkey[(int(round(v.point[0] / g)), int(round(v.point[1] / g)))] = vi
+    vxs = np.array(sorted({k[0] for k in vkey}), dtype=np.int64)
+    cand = np.flatnonzero(np.isin(ik0[:, 0], vxs))
+    # previous segment of each segment within its ring (cyclic)
+    ring_first = np.r_[0, np.flatnonzero(seg_ring[1:] != seg_ring[:-1]) + 1]
+    ring_last = np.r_[ring_first[1:] - 1, len(seg_ring) - 1]
+    prev = np.arange(len(seg_ring)) - 1
+    prev[ring_first] = ring_last
+    lo, hi = u - theta, u + theta
+    for sidx in cand:
+        vi = vkey.get((int(ik0[sidx, 0]), int(ik0[sidx, 1])))
+        if vi is None:
+            continue
+        w = p0[sidx]
+        q = p1[sidx]
+        pprev = p0[prev[sidx]]
+        a_ang = math.atan2(pprev[1] - w[1], pprev[0] - w[0])
+        b_ang = math.atan2(q[1] - w[1], q[0] - w[0])
+        if face_left[seg_ring[sidx]]:
+            st, width = b_ang, (a_ang - b_ang) % (2 * math.pi)
+        else:
+            st, width = a_ang, (b_ang - a_ang) % (2 * math.pi)
+        f = int(seg_face[sidx])
+        cell = nf + npc + vi
+        if _sector_meets(st, width, lo, hi):
+            succ[cell].append(f)
+        if _sector_meets(st, width, lo + math.pi, hi + math.pi):
+            succ[f].append(cell)
+
+    # labels
+    goal_mask = np.zeros(ncell, bool)
+    goal_mask[sink] = True
+    start_mask = np.zeros(ncell, bool)
+    if not goal_poly_geom.is_empty and nf:
+        goal_mask[:nf] = shapely.intersects_xy(goal_poly_geom, rx, ry)
+    gl_buf = goal_lines_geom.buffer(10 * tol) if not goal_lines_geom.is_empty else EMPTY
+    gp_buf = goal_poly_geom.buffer(10 * tol) if not goal_poly_geom.is_empty else EMPTY
+    if npc:
+        pm = np.array([pc.interpolate(0.5, normalized=True).coords[0] for _, pc in pieces])
+        if not gl_buf.is_empty:
+            goal_mask[nf:nf + npc] |= shapely.intersects_xy(gl_buf, pm[:, 0], pm[:, 1])
+        if not gp_buf.is_empty:
+            goal_mask[nf:nf + npc] |= shapely.intersects_xy(gp_buf, pm[:, 0], pm[:, 1])
+    vp = np.array([v.point for v in world.vertices], dtype=float).reshape(-1, 2)
+    if nv:
+        for buf in (gl_buf, gp_buf):
+            if not buf.is_empty:
+                goal_mask[nf + npc:sink] |= shapely.intersects_xy(buf, vp[:, 0], vp[:, 1])
+        for p in gpoints:
+            goal_mask[nf + npc:sink] |= np.hypot(vp[:, 0] - p.x, vp[:, 1] - p.y) <= 10 * tol
+
+    if spolys and nf:
+        sp = shapely.union_all(spolys)
+        start_mask[:nf] = shapely.intersects_xy(sp, rx, ry)
+        spb = sp.buffer(10 * tol)
+        if npc:
+            start_mask[nf:nf + npc] |= shapely.intersects_xy(spb, pm[:, 0], pm[:, 1])
+        if nv:
+            start_mask[nf + npc:sink] |= shapely.intersects_xy(spb, vp[:, 0], vp[:, 1])
+    if slines:
+        sb_ = start_lines_geom.buffer(10 * tol)
+        if npc:
+            start_mask[nf:nf + npc] |= shapely.intersects_xy(sb_, pm[:, 0], pm[:, 1])
+        if nv:
+            start_mask[nf + npc:sink] |= shapely.intersects_xy(sb_, vp[:, 0], vp[:, 1])
+        # start segments inside free space: the faces they move into
+        for occ in np.flatnonzero(on_start_line & (counts[seg_id] == 2)):
+            if enters[occ]:
+                start_mask[int(seg_face[occ])] = True
+    extra_start_points = []
+    for p in spoints:
+        hit = False
+        if nv:
+            close = np.flatnonzero(np.hypot(vp[:, 0] - p.x, vp[:, 1] - p.y) <= 10 * tol)
+            for vi in close:
+                start_mask[nf + npc + vi] = True
+                hit = True
+        if not hit:
+            extra_start_points.append(p)
+    if extra_start_points:
+        # points off the vertices: the cells (pieces, or faces in the cone K) they start in
+        for p in extra_start_points:
+            _mark_point_start(p, u, theta, nf, pieces, faces, start_mask, p0, p1, seg_face,
+                              face_left, seg_ring, g, tol)
+
+    stick = np.zeros(ncell, bool)
+    for k, (jj, _) in enumerate(pieces):
+        stick[nf + k] = sticking_edge[jj]
+    for vi, v in enumerate(world.vertices):
+        stick[nf + npc + vi] = mech.can_stick_at_vertex(world, v, u, theta, alpha)
+    bad = stick & ~goal_mask
+
+    return Arrangement(world, u, list(faces), pieces, nv, succ, goal_mask, start_mask, bad,
+                       stick, n_rays, {"rays": n_rays, "faces": nf, "pieces": npc})
+
+
+def _mark_point_start(p, u, theta, nf, pieces, faces, start_mask, p0, p1, seg_face, face_left,
+                      seg_ring, g, tol):
+    """A start point that is not a world vertex: it lies on an edge piece, or is a node of the
+    arrangement (its own rays start there) from which it enters the faces whose sector meets K."""
+    for k, (_, pc) in enumerate(pieces):
+        if pc.distance(p) <= 10 * tol:
+            start_mask[nf + k] = True
+    key = np.rint(np.array([p.x, p.y]) / g).astype(np.int64)
+    ik0 = np.rint(p0 / g).astype(np.int64)
+    at = np.flatnonzero(np.all(ik0 == key, axis=1))
+    if len(at) == 0:
+        for fi, f in enumerate(faces):
+            if f.covers(p):
+                start_mask[fi] = True
+        return
+    w = p0[at[0]]
+    for sidx in at:
+        # previous point of the ring
+        r = seg_ring[sidx]
+        ridx = np.flatnonzero(seg_ring == r)
+        pos = int(np.flatnonzero(ridx == sidx)[0])
+        pprev = p0[ridx[pos - 1]]
+        q = p1[sidx]
+        a_ang = math.atan2(pprev[1] - w[1], pprev[0] - w[0])
+        b_ang = math.atan2(q[1] - w[1], q[0] - w[0])
+        if face_left[r]:
+            st, width = b_ang, (a_ang - b_ang) % (2 * math.pi)
+        else:
+            st, width = a_ang, (b_ang - a_ang) % (2 * math.pi)
+        if _sector_meets(st, width, u - theta, u + theta):
+            start_mask[int(seg_face[sidx])] = True
+
+
+# --------------------------------------------------------------------------------------------
+# Strong backprojection
+
+
+@dataclass(frozen=True)
+class Backprojection:
+    """SB(G, u) as exact polygons plus the lower-dimensional parts on the free-space boundary.
+
+    `region`: union of the 2-D cells in SB (closed polygons, goal regions included);
+    `boundary`: the wall segments in SB (goal edges included, and walls the robot is guaranteed
+    to slide down into the goal), merged; `points`: free-space vertices in SB;
+    `geometry`: the union of the three (what "x in SB" is tested against).
+    """
+
+    region: BaseGeometry
+    boundary: BaseGeometry
+    points: BaseGeometry
+    geometry: BaseGeometry
+    direction_rad: float
+    info: dict
+
+    @property
+    def is_empty(self) -> bool:
+        return self.geometry.is_empty
+
+    def contains(self, geom: BaseGeometry, tol: float | None = None) -> bool:
+        """Whether `geom` lies inside SB up to the tolerance `tol` (a buffer)."""
+        if geom.is_empty:
+            return True
+        tol = 1e-7 if tol is None else tol
+        return self.geometry.buffer(tol).covers(geom)
+
+
+def strong_backprojection(world: World, goal: BaseGeometry, u: float) -> Backprojection:
+    """Exact SB(goal, u): every trajectory under command u from these points touches the goal.
+
+    `goal`: LineString/MultiLineString segments on the free-space boundary, Polygon/MultiPolygon
+    regions in free space, or a GeometryCollection of both. See the module docstring.
+    """
+    arr = build_arrangement(world, u, mode="backward", goal=goal)
+    dmask = arr.backward_closure(arr.bad, absorbing=arr.goal)
+    good = ~dmask
+    good[-1] = False  # the sink
+    polys, lines, pts = arr.geometry_of(good)
+    region = shapely.coverage_union_all(polys) if polys else EMPTY
+    if isinstance(region, GeometryCollection) and region.is_empty:
+        region = EMPTY
+    gpolys, glines, _ = split_geometry(goal)
+    boundary = shapely.line_merge(shapely.union_all(lines)) if lines else EMPTY
+    points = MultiPoint(pts) if pts else EMPTY
+    parts = [x for x in (region, boundary, points) if not x.is_empty]
+    geometry = shapely.union_all(parts) if parts else EMPTY
+    return Backprojection(region, boundary, points, geometry, u,
+                          {**arr.info, "cells": arr.n_cells, "bad_cells": int(dmask.sum())})
+
+
+__all__ = ["Arrangement", "Backprojection", "build_arrangement", "combine", "split_geometry",
+           "strong_backprojection", "grid_size"]
