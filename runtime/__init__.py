@@ -4,7 +4,14 @@ Generated programs import only this package: they rebuild their `Program` with
 `Program.from_literal` and run it with `execute` on any `Robot` (for instance a `Simulator`).
 """
 
-from .interpreter import ExecutionError, InconsistentReadings, Result, StepResult, StepTimeout, execute
+from .interpreter import (
+    ExecutionError,
+    InconsistentReadings,
+    Result,
+    StepResult,
+    StepTimeout,
+    execute,
+)
 from .program import MotionCommand, Program, Push, Squeeze
 from .robot import Reading, Robot
 from .simulator import Simulator
