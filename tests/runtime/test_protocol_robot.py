@@ -122,3 +122,22 @@ def test_reach_program_round_trips_through_literal():
     robot = BoxRobot((4.2, 7.3))
     result = execute(again, robot, dt=0.1)
     assert result.goal_certain and robot.position[1] == 0.0
+
+
+def test_squeeze_program_literal_round_trip_and_degrees_fallback():
+    prog = squeeze_program()
+    lit = prog.to_literal()
+    assert lit["steps"][1] == {"op": "squeeze", "angle_deg": pytest.approx(45.0), "angle_rad": 45 * DEG}
+    assert lit["final_orientations_deg"] == [pytest.approx(135.0)]
+    assert Program.from_literal(eval(repr(lit))) == prog
+    # a hand-written literal with degrees only
+    hand = {"task": "rect", "kind": "squeeze", "steps": [{"op": "squeeze", "angle_deg": 0},
+                                                        {"op": "squeeze", "angle_deg": 45}],
+            "part": [list(p) for p in RECT], "period_deg": 180, "final_orientations_deg": [135]}
+    again = Program.from_literal(hand)
+    assert again.period == pytest.approx(math.pi)
+    assert [s.angle for s in again.steps] == [0.0, pytest.approx(45 * DEG)]
+    result = execute(again, RectangleSqueezer(0.3))
+    assert result.goal_certain and result.orientation_source in ("physics", "program")
+    with pytest.raises(ValueError):
+        Program.from_literal({**hand, "format": "other/9"})
