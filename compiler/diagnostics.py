@@ -51,6 +51,7 @@ CODES: dict[str, Code] = {c.code: c for c in [
     Code("E307", _E, "gripper error not in [0, 90) deg", "gripper error 100 deg"),
     Code("E308", _E, "non-positive size", "start disc (5, 5) 0"),
     Code("E309", _E, "unknown units", "units furlongs"),
+    Code("E310", _E, "number too large to represent", "friction 1e999"),
     Code("E400", _E, "polygon with fewer than 3 distinct vertices", "polygon (0,0) (1,0) (0,0)"),
     Code("E401", _E, "polygon with zero area", "polygon (0,0) (1,1) (2,2)"),
     Code("E402", _E, "self-intersecting polygon", "polygon (0,0) (2,2) (2,0) (0,2)"),

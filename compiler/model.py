@@ -34,7 +34,8 @@ class Number:
 
     @property
     def is_integer(self) -> bool:
-        return self.value == int(self.value) and all(c not in self.text for c in ".eE")
+        return (math.isfinite(self.value) and self.value == int(self.value)
+                and all(c not in self.text for c in ".eE"))
 
 
 @dataclass(frozen=True)

@@ -109,9 +109,10 @@ def _span_at(path: str, line: int, column: int, length: int = 1) -> Span:
 def _diagnose(err: UnexpectedInput, path: str, text: str, block: str | None) -> Diagnostic:
     if isinstance(err, UnexpectedCharacters):
         ch = text[err.pos_in_stream] if err.pos_in_stream < len(text) else ""
+        expected = _filter_expected(_accepted(err, err.allowed or ()), block)
         return Diagnostic("E102", f"unexpected character {ch!r}",
                           _span_at(path, err.line, err.column),
-                          hint=f"expected {expected_in_words(err.allowed or [])}")
+                          hint=f"expected {expected_in_words(expected)}")
     if isinstance(err, UnexpectedEOF):
         lines = text.splitlines() or [""]
         line = len(lines)
@@ -120,7 +121,7 @@ def _diagnose(err: UnexpectedInput, path: str, text: str, block: str | None) -> 
                           hint="is a closing '}' missing?" if "RBRACE" in err.expected else None)
     assert isinstance(err, UnexpectedToken)
     tok = err.token
-    expected = _filter_expected(_accepted(err), block)
+    expected = _filter_expected(_accepted(err, err.expected), block)
     if tok.type == "$END":
         lines = text.splitlines() or [""]
         span = _span_at(path, len(lines), len(lines[-1]) + 1)
@@ -140,14 +141,14 @@ def _diagnose(err: UnexpectedInput, path: str, text: str, block: str | None) -> 
     return Diagnostic("E100", message, span, hint=hint)
 
 
-def _accepted(err: UnexpectedToken) -> set[str]:
+def _accepted(err: UnexpectedInput, fallback) -> set[str]:
     """Exactly the terminals the parser could take here (LALR merges lookaheads of reduce
     states, so `err.expected` can list tokens that would fail one step later)."""
     try:
         accepted = err.interactive_parser.accepts()
     except Exception:  # noqa: BLE001 (fall back to Lark's own list)
         accepted = set()
-    return set(accepted) or set(err.expected)
+    return set(accepted) or set(fallback or ())
 
 
 def _blank(text: str, start: int, end: int) -> str:

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import math
 
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import LinearRing, LineString, Polygon
 from shapely.validation import explain_validity
 
 from ..diagnostics import Diagnostic
 from ..geometry import scene_world, shape_geometry
-from ..model import BoxShape, GoalEdge, GoalRegion, PlanFile, PointShape, PolygonShape
+from ..model import BoxShape, DiscShape, GoalEdge, GoalRegion, PlanFile, PointShape, PolygonShape
 from . import Rule, rule
 from .values import shapes
 
@@ -26,14 +26,27 @@ def polygon_problem(coords) -> tuple[str, str] | None:
     if len(distinct) > 1 and distinct[0] == distinct[-1]:
         distinct.pop()
     if len(set(distinct)) < 3:
-        return "E400", f"has {len(set(distinct))} distinct vertices; a polygon needs at least 3"
-    poly = Polygon(distinct)
-    size = max(math.dist(a, b) for a in distinct for b in distinct[:1]) or 1.0
-    if abs(poly.area) <= RELATIVE_TOLERANCE * size * size:
+        n = len(set(distinct))
+        return "E400", f"has {n} distinct vert{'ex' if n == 1 else 'ices'}; a polygon needs at least 3"
+    if not all(math.isfinite(v) for c in distinct for v in c):
+        return "E401", "has a vertex that is not a finite number"
+    # Collinear vertices: every vertex on the line through the first and the farthest one.
+    # (Not the area: a symmetric bow tie has zero signed area but is self-intersecting.)
+    x0, y0 = distinct[0]
+    far = max(distinct, key=lambda c: math.dist(c, distinct[0]))
+    dx, dy = far[0] - x0, far[1] - y0
+    size = math.hypot(dx, dy) or 1.0
+    if all(abs(dx * (y - y0) - dy * (x - x0)) <= RELATIVE_TOLERANCE * size * size
+           for x, y in distinct):
         return "E401", "has zero area (its vertices are collinear)"
+    if not LinearRing(distinct).is_simple:
+        return "E402", "intersects itself (two of its edges cross or overlap)"
+    poly = Polygon(distinct)
     if not poly.is_valid:
         why = explain_validity(poly)
         return "E402", f"intersects itself ({why.split('[')[0].strip().lower()})"
+    if abs(poly.area) <= RELATIVE_TOLERANCE * size * size:
+        return "E401", "has zero area"
     return None
 
 
@@ -62,14 +75,43 @@ class Polygons(Rule):
                 yield Diagnostic(code, f"{what} {msg}", shape.span)
 
 
+def _finite(shape) -> bool:
+    if isinstance(shape, PolygonShape):
+        pts = shape.points
+    elif isinstance(shape, BoxShape):
+        pts = (shape.low, shape.high)
+    elif isinstance(shape, DiscShape):
+        pts = (shape.center,)
+        if not math.isfinite(shape.radius.value):
+            return False
+    else:
+        pts = (shape.point,)
+    return all(math.isfinite(p.x) and math.isfinite(p.y) for p in pts)
+
+
 def valid_shape(shape) -> bool:
+    if not _finite(shape):
+        return False
     if isinstance(shape, PolygonShape):
         return polygon_problem(shape.coords) is None
     if isinstance(shape, BoxShape):
         return shape.low.x != shape.high.x and shape.low.y != shape.high.y
-    if hasattr(shape, "radius"):
+    if isinstance(shape, DiscShape):
         return shape.radius.value > 0
     return True
+
+
+def _outside_box(shape, box: BoxShape, box_polygon, tol: float) -> bool:
+    """Whether the shape pokes out of the box by more than `tol` (area, or length for discs).
+
+    Discs are tested exactly: the circumscribed polygon the solvers use for an obstacle pokes
+    out of a box that the disc itself only touches."""
+    if isinstance(shape, DiscShape):
+        (x0, y0), _, (x1, y1), _ = box.corners
+        cx, cy, r = shape.center.x, shape.center.y, shape.radius.value
+        slack = RELATIVE_TOLERANCE * _scale(box.corners)
+        return cx - r < x0 - slack or cx + r > x1 + slack or cy - r < y0 - slack or cy + r > y1 + slack
+    return shape_geometry(shape, outer=True).difference(box_polygon).area > tol
 
 
 @rule
@@ -86,18 +128,17 @@ class SceneGeometry(Rule):
                 continue
             bounds = Polygon(s.bounds.corners)
             tol = RELATIVE_TOLERANCE * _scale(s.bounds.corners) ** 2
-            ok = True
+            usable = True
             for o in s.obstacles:
-                if not valid_shape(o.shape) or isinstance(o.shape, PointShape):
-                    ok = ok and isinstance(o.shape, PointShape)
+                if isinstance(o.shape, PointShape) or not valid_shape(o.shape):
+                    usable = False  # reported by Sizes / Polygons
                     continue
-                g = shape_geometry(o.shape, outer=True)
-                if g.difference(bounds).area > tol:
+                if _outside_box(o.shape, s.bounds, bounds, tol):
                     yield Diagnostic("E410", f"obstacle '{o.name.text}' is not inside the bounds "
                                              f"of scene '{s.name.text}'", o.span,
                                      hint="free space is the bounds box minus the obstacles; "
                                           "clip the obstacle to the box")
-            if ok and all(valid_shape(o.shape) for o in s.obstacles):
+            if usable:
                 free = scene_world(s).free_space
                 if free.area <= tol:
                     yield Diagnostic("E414", f"scene '{s.name.text}' has no free space: the "

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from ..diagnostics import Diagnostic
-from ..model import Angle, BoxShape, DiscShape, PlanFile, Task
+from ..model import Angle, BoxShape, DiscShape, Number, PlanFile, PointShape, Task
 from . import Rule, rule
 from .names import did_you_mean
 
@@ -83,6 +84,10 @@ class TaskRanges(Rule):
                 yield Diagnostic("E305", f"directions {c.text} is not a positive whole count",
                                  c.span, hint="give a count like `directions 24` or a list of "
                                               "angles like `directions 180 deg, 270 deg`")
+        if d is not None and d.count is None and not d.angles:
+            yield Diagnostic("E305", "directions lists no direction", d.span,
+                             hint="give a count like `directions 24` or a list of angles like "
+                                  "`directions 180 deg, 270 deg`")
         ms = t.max_steps
         if ms is not None and (not ms.is_integer or ms.value < 1):
             yield Diagnostic("E306", f"max steps {ms.text} is not a whole number of at least 1",
@@ -138,6 +143,36 @@ class Sizes(Rule):
             if isinstance(shape, DiscShape) and shape.radius.value <= 0:
                 yield Diagnostic("E308", f"the radius of {what} is {shape.radius.text}, not positive",
                                  shape.radius.span)
+            if isinstance(shape, PointShape) and what.startswith("obstacle"):
+                yield Diagnostic("E308", f"{what} is a point: an obstacle needs an area",
+                                 shape.span, hint="give it a polygon, box or disc shape")
             if isinstance(shape, BoxShape) and (shape.low.x == shape.high.x or shape.low.y == shape.high.y):
                 yield Diagnostic("E308", f"{what} is a box of zero width or height", shape.span,
                                  hint="give two opposite corners")
+
+
+def _numbers(node):
+    """Every Number in a model node, depth first."""
+    if isinstance(node, Number):
+        yield node
+    elif isinstance(node, (tuple, list)):
+        for n in node:
+            yield from _numbers(n)
+    elif dataclasses.is_dataclass(node) and not isinstance(node, type):
+        for f in dataclasses.fields(node):
+            if f.name not in ("span", "statements"):
+                yield from _numbers(getattr(node, f.name))
+
+
+@rule
+class FiniteNumbers(Rule):
+    codes = ("E310",)
+
+    def check(self, plan: PlanFile):
+        for decl in plan.declarations:
+            for s in decl.statements:
+                for n in _numbers(s.value):
+                    if not math.isfinite(n.value):
+                        yield Diagnostic("E310", f"the number {n.text[:20]}"
+                                                 f"{'...' if len(n.text) > 20 else ''} is too large",
+                                         n.span, hint="numbers must fit a double (below about 1e308)")
