@@ -115,12 +115,14 @@ def write_atomically(files: dict[str, str]) -> None:
             folder = os.path.dirname(path) or "."
             os.makedirs(folder, exist_ok=True)
             fd, tmp = tempfile.mkstemp(prefix=".mplan-", suffix=".tmp", dir=folder)
+            staged.append((tmp, path))  # before writing, so a failed write is cleaned up too
             with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
                 f.write(text)
-            staged.append((tmp, path))
+            os.chmod(tmp, 0o644)
     except BaseException:
         for tmp, _ in staged:
-            os.unlink(tmp)
+            if os.path.exists(tmp):
+                os.unlink(tmp)
         raise
     for tmp, path in staged:
         os.replace(tmp, path)
