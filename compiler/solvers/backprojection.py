@@ -374,8 +374,12 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     lnorm = np.stack([-dvec[:, 1], dvec[:, 0]], axis=1)
     mout = np.where(face_left[seg_ring][:, None], -lnorm, lnorm)
     ang = np.arctan2(mout[:, 1], mout[:, 0])
-    exits = np.abs(_wrap(ang - u)) < math.pi / 2 + theta - 1e-9
-    enters = np.abs(_wrap(ang + math.pi - u)) < math.pi / 2 + theta - 1e-9
+    # Snap rounding tilts a segment by up to ~grid/length: a side along a cast ray (exactly an
+    # extreme direction of K) must stay one-way, so the angular slack grows for short sides.
+    seglen = np.hypot(dvec[:, 0], dvec[:, 1])
+    slack = 1e-7 + 8.0 * g / np.maximum(seglen, 1e-300)
+    exits = np.abs(_wrap(ang - u)) < math.pi / 2 + theta - slack
+    enters = np.abs(_wrap(ang + math.pi - u)) < math.pi / 2 + theta - slack
 
     ik0 = np.rint(p0 / g).astype(np.int64)
     ik1 = np.rint(p1 / g).astype(np.int64)
@@ -516,9 +520,10 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
             st, width = a_ang, (b_ang - a_ang) % (2 * math.pi)
         f = int(seg_face[sidx])
         cell = nf + npc + vi
-        if _sector_meets(st, width, lo, hi):
+        eps = 1e-7 + 8.0 * g / max(min(seglen[sidx], seglen[prev[sidx]]), 1e-300)
+        if _sector_meets(st, width, lo, hi, eps):
             succ[cell].append(f)
-        if _sector_meets(st, width, lo + math.pi, hi + math.pi):
+        if _sector_meets(st, width, lo + math.pi, hi + math.pi, eps):
             succ[f].append(cell)
 
     # labels
@@ -666,10 +671,10 @@ def strong_backprojection(world: World, goal: BaseGeometry, u: float) -> Backpro
     good[-1] = False  # the sink
     polys, lines, pts = arr.geometry_of(good)
     region = shapely.coverage_union_all(polys) if polys else EMPTY
-    if isinstance(region, GeometryCollection) and region.is_empty:
-        region = EMPTY
-    gpolys, glines, _ = split_geometry(goal)
-    boundary = shapely.line_merge(shapely.union_all(lines)) if lines else EMPTY
+    if not region.is_empty:
+        region = shapely.simplify(region, 0.0)
+    boundary = shapely.simplify(shapely.line_merge(shapely.union_all(lines)), 0.0) \
+        if lines else EMPTY
     points = MultiPoint(pts) if pts else EMPTY
     parts = [x for x in (region, boundary, points) if not x.is_empty]
     geometry = shapely.union_all(parts) if parts else EMPTY

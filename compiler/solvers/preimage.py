@@ -1,0 +1,284 @@
+"""Preimage planning for reach tasks: sequences of (direction, termination) motion commands.
+
+Forward/backward hybrid (Erdmann's separation of reachability and recognisability):
+breadth-first over sequences of candidate directions. Every intermediate step is a `stick`
+command whose terminal set is the exact stick set of the forward projection of the step's start
+set (a finite union of wall segments and corners); identical terminal sets are pruned. A
+sequence is closed by a final step that is sound for the goal:
+
+* `stick`: every point where the robot can stick (forward projection of the start set) lies in
+  the goal, and the start set lies in SB(goal, u);
+* `sense`: (region goals) the start set lies in SB(G', u) with G' the goal shrunk by 2 epsilon:
+  reaching G' guarantees a sensed disc inside the goal, so the I-state (forward projection
+  intersected with the sensing discs) is inside the goal and the command stops there.
+
+BFS gives the fewest motion commands within `max_steps`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import shapely
+from shapely.geometry import GeometryCollection, Point
+from shapely.geometry.base import BaseGeometry
+
+from mplan.runtime.world import World
+
+from .backprojection import EMPTY, grid_size, split_geometry, strong_backprojection
+from .forward import forward_projection
+
+__all__ = ["MoveStep", "NoPlan", "ReachPlan", "plan_reach", "describe_edge", "TERMINATIONS"]
+
+TERMINATIONS = ("auto", "stick", "sense")
+
+#: Limit on the number of distinct start sets explored per BFS level.
+MAX_NODES_PER_LEVEL = 400
+
+
+@dataclass(frozen=True)
+class MoveStep:
+    direction_rad: float
+    termination: str  # "stick" | "sense"
+    subgoal: BaseGeometry  # where this step must end (last step: the task goal)
+    preimage: BaseGeometry  # the strong backprojection / preimage that contains the start set
+    start_set: BaseGeometry  # where the robot can be when the step starts
+    terminal_set: BaseGeometry  # where the robot can be when it terminates (inside subgoal)
+    reachable: BaseGeometry  # forward projection of start_set under the command
+
+
+@dataclass(frozen=True)
+class ReachPlan:
+    steps: tuple[MoveStep, ...]
+    verification: dict = field(default_factory=dict)
+
+
+class NoPlan(Exception):
+    """No plan within the step limit; the message says why in terms of the scene."""
+
+
+# --------------------------------------------------------------------------------------------
+# Scene descriptions for messages
+
+
+def describe_edge(world: World, edge) -> str:
+    nx, ny = edge.normal
+    if edge.obstacle is None:
+        side = {(0, 1): "floor", (0, -1): "ceiling", (1, 0): "left wall", (-1, 0): "right wall"}
+        key = (round(nx), round(ny)) if abs(abs(nx) + abs(ny) - 1) < 1e-9 else None
+        name = side.get(key) if key else None
+        return f"the {name} of the bounds" if name else \
+            f"the bounds' edge {_pt(edge.a)}-{_pt(edge.b)}"
+    side = {(0, 1): "top", (0, -1): "bottom", (1, 0): "right side", (-1, 0): "left side"}
+    key = (round(nx), round(ny)) if abs(abs(nx) + abs(ny) - 1) < 1e-9 else None
+    name = side.get(key) if key else None
+    if name:
+        return f"the {name} of obstacle '{edge.obstacle}'"
+    return f"the edge {_pt(edge.a)}-{_pt(edge.b)} of obstacle '{edge.obstacle}'"
+
+
+def _pt(p) -> str:
+    return f"({p[0]:g}, {p[1]:g})"
+
+
+def _where(world: World, geom: BaseGeometry) -> list[str]:
+    """Scene names of the boundary features a (stick) set lies on."""
+    out: list[str] = []
+    tol = 1e3 * grid_size(world)
+    _, lines, pts = split_geometry(geom)
+    for ln in lines:
+        mid = ln.interpolate(0.5, normalized=True)
+        best = min(world.edges, key=lambda e: e.segment().distance(mid))
+        if best.segment().distance(mid) <= tol:
+            out.append(describe_edge(world, best))
+    for p in pts:
+        vs = [v for v in world.vertices if Point(v.point).distance(p) <= tol]
+        if vs:
+            v = vs[0]
+            e1, e2 = world.edges[v.incoming], world.edges[v.outgoing]
+            names = sorted({repr(e.obstacle) if e.obstacle else "the bounds" for e in (e1, e2)})
+            out.append(f"the corner {_pt(v.point)} ({' / '.join(n.strip(chr(39)) if n != 'the bounds' else n for n in names)})")
+        else:
+            out.append(f"the point {_pt((p.x, p.y))}")
+    return out
+
+
+def _key(world: World, geom: BaseGeometry) -> bytes:
+    g = shapely.set_precision(geom, 1e3 * grid_size(world))
+    return shapely.normalize(g).wkb
+
+
+# --------------------------------------------------------------------------------------------
+
+
+class _Planner:
+    def __init__(self, world: World, goal: BaseGeometry, directions, termination: str):
+        self.world = world
+        self.goal = goal
+        self.dirs = [float(d) for d in directions]
+        self.termination = termination
+        self.tol = max(1e3 * grid_size(world), 10 * world.tolerance)
+        gpolys, glines, gpts = split_geometry(goal)
+        self.region_goal = shapely.union_all(gpolys) if gpolys else EMPTY
+        self.edge_goal = bool(glines or gpts)
+        self.goal_buf = goal.buffer(self.tol)
+        eps = world.sensing_error
+        self.trigger = self.region_goal.buffer(-2 * eps) if not self.region_goal.is_empty \
+            else EMPTY
+        self._fp: dict = {}
+        self._sb: dict = {}
+        self.failures: list[tuple[float, str, str]] = []  # (u, kind, detail) at depth 1
+
+    def fp(self, S, skey, u):
+        k = (skey, u)
+        if k not in self._fp:
+            self._fp[k] = forward_projection(self.world, S, u)
+        return self._fp[k]
+
+    def sb(self, G, gkey, u):
+        k = (gkey, u)
+        if k not in self._sb:
+            self._sb[k] = strong_backprojection(self.world, G, u)
+        return self._sb[k]
+
+    def modes(self):
+        if self.termination == "stick":
+            return ["stick"]
+        if self.termination == "sense":
+            return ["sense"]
+        if not self.region_goal.is_empty and not self.edge_goal:
+            return ["sense", "stick"]
+        return ["stick", "sense"] if not self.region_goal.is_empty else ["stick"]
+
+    def final(self, S, skey, u, record: bool) -> MoveStep | None:
+        fp = self.fp(S, skey, u)
+        for mode in self.modes():
+            if mode == "stick":
+                T = fp.sticking
+                outside = T.difference(self.goal_buf) if not T.is_empty else EMPTY
+                if T.is_empty or not outside.is_empty:
+                    if record:
+                        where = _where(self.world, outside) if not T.is_empty else []
+                        self.failures.append((u, "stick", "; ".join(dict.fromkeys(where))
+                                              or "nowhere in the goal"))
+                    continue
+                sb = self.sb(self.goal, b"goal", u)
+                if not sb.contains(S, self.tol):
+                    if record:
+                        self.failures.append((u, "sb", "start set not in SB"))
+                    continue
+                return MoveStep(u, "stick", self.goal, sb.geometry, S, T, fp.reachable)
+            else:  # sense
+                if self.region_goal.is_empty:
+                    continue
+                if self.trigger.is_empty:
+                    if record:
+                        self.failures.append((u, "eps", ""))
+                    continue
+                sb = self.sb(self.trigger, b"trigger", u)
+                if not sb.contains(S, self.tol):
+                    if record:
+                        self.failures.append((u, "sense", "start set not in SB(goal shrunk by 2 eps)"))
+                    continue
+                T = fp.reachable.intersection(self.region_goal)
+                return MoveStep(u, "sense", self.goal, sb.geometry, S, T, fp.reachable)
+        return None
+
+
+def plan_reach(world: World, start: BaseGeometry, goal: BaseGeometry, *, directions_rad,
+               max_steps: int, termination: str = "auto") -> ReachPlan:
+    """Fewest-commands plan (<= max_steps) from `start` to `goal`; raises NoPlan with a reason."""
+    if termination not in TERMINATIONS:
+        raise ValueError(f"termination must be one of {TERMINATIONS}, not {termination!r}")
+    dirs = list(directions_rad)
+    if not dirs:
+        raise NoPlan("no candidate directions")
+    if world.control_error >= math.pi / 2:
+        raise NoPlan("the control error is 90 degrees or more: no command makes progress")
+    if max_steps < 1:
+        raise NoPlan("the step limit is below one motion")
+    if start.is_empty:
+        raise NoPlan("the start set is empty")
+    pl = _Planner(world, goal, dirs, termination)
+    s0key = _key(world, start)
+    level = [(start, s0key, ())]
+    seen = {s0key}
+    explored = 0
+    for depth in range(1, max_steps + 1):
+        for S, skey, steps in level:
+            for u in dirs:
+                step = pl.final(S, skey, u, record=(depth == 1))
+                explored += 1
+                if step is not None:
+                    return _finish(pl, [*steps, step], explored)
+        if depth == max_steps:
+            break
+        nxt = []
+        for S, skey, steps in level:
+            for u in dirs:
+                fp = pl.fp(S, skey, u)
+                T = fp.sticking
+                if T.is_empty:
+                    continue
+                tkey = _key(world, T)
+                if tkey in seen:
+                    continue
+                seen.add(tkey)
+                nxt.append((T, tkey, (*steps, MoveStep(u, "stick", T, EMPTY, S, T,
+                                                        fp.reachable))))
+                if len(nxt) >= MAX_NODES_PER_LEVEL:
+                    break
+            if len(nxt) >= MAX_NODES_PER_LEVEL:
+                break
+        level = nxt
+        if not level:
+            break
+    raise NoPlan(_reason(pl, max_steps, len(dirs)))
+
+
+def _finish(pl: _Planner, steps: list[MoveStep], explored: int) -> ReachPlan:
+    out = []
+    for st in steps[:-1]:
+        sb = pl.sb(st.subgoal, _key(pl.world, st.subgoal), st.direction_rad)
+        out.append(MoveStep(st.direction_rad, st.termination, st.subgoal, sb.geometry,
+                            st.start_set, st.terminal_set, st.reachable))
+    out.append(steps[-1])
+    return ReachPlan(tuple(out), {"planner": {"steps": len(out), "final_checks": explored,
+                                              "forward_projections": len(pl._fp),
+                                              "backprojections": len(pl._sb)}})
+
+
+def _reason(pl: _Planner, max_steps: int, ndirs: int) -> str:
+    world = pl.world
+    f = pl.failures
+    eps_fail = [x for x in f if x[1] == "eps"]
+    head = f"no plan with at most {max_steps} motion(s) over {ndirs} candidate direction(s)"
+    parts = []
+    if eps_fail:
+        parts.append(f"the goal region is too small to be recognised with sensing error "
+                     f"epsilon = {world.sensing_error:g}: shrunk by 2 epsilon it is empty, so "
+                     f"a sense termination can never trigger")
+    stick = [x for x in f if x[1] == "stick"]
+    if stick:
+        counts = Counter()
+        for _, _, detail in stick:
+            for w in dict.fromkeys(detail.split("; ")):
+                counts[w] += 1
+        dirs_failed = len({x[0] for x in stick})
+        common = [w for w, c in counts.most_common() if c == dirs_failed]
+        if common and dirs_failed == ndirs:
+            parts.append(f"points of the start region can stick on {common[0]} under every "
+                         f"candidate direction")
+        else:
+            top = ", ".join(f"{w} ({c} direction(s))" for w, c in counts.most_common(3))
+            parts.append(f"in one motion the robot can stick outside the goal: on {top}")
+        parts.append("no sequence of sticking subgoals leads into the goal")
+    if not parts:
+        parts.append("the start set is not inside the strong backprojection of the goal for "
+                     "any candidate direction")
+    return head + ": " + "; ".join(parts)
+
+
+_ = GeometryCollection  # re-exported type used in annotations by callers
