@@ -378,3 +378,13 @@ def test_tolerance_is_relative_to_size():
         plan = plan_squeeze(part)
         assert len(plan.steps) == 2
         assert plan.margin_rad == pytest.approx(plan_squeeze(RECT).margin_rad, rel=1e-9)
+
+
+def test_gripper_error_buys_a_longer_plan():
+    part = random_convex(2, 8)
+    short = plan_squeeze(part)
+    assert len(short.steps) == 2
+    robust = verify_squeeze_plan(part, plan_squeeze(part, gripper_error_rad=1.2 * short.margin_rad))
+    assert len(robust.steps) == 3
+    assert robust.margin_rad >= 1.2 * short.margin_rad
+    assert robust.verification["perturbed_simulation"]["passed"] == 10000
