@@ -1,0 +1,134 @@
+"""The independent quasi-static squeeze / push simulation (runtime side)."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mplan.runtime import squeeze_physics as sp
+
+RECT = [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (0.0, 1.0)]
+ATAN_HALF = math.atan(0.5)
+
+
+def _width(vertices, x, u):
+    return sp.squeeze_width(vertices, np.atleast_1d(x), u)
+
+
+def test_runtime_does_not_import_compiler():
+    code = (
+        "import sys, mplan.runtime.squeeze_physics as m; "
+        "bad = [k for k in sys.modules if k.startswith('mplan.compiler')]; "
+        "assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize(
+    "x0, u, expected",
+    [
+        (math.radians(10), 0.0, 0.0),  # alpha = -10 deg: falls to the short side
+        (math.radians(-20), 0.0, 0.0),
+        (math.radians(80), 0.0, math.radians(90)),  # alpha = -80 deg: turns on to 90 deg
+        (math.radians(100), 0.0, math.radians(90)),  # turns back to 90 deg
+        (math.radians(260), 0.0, math.radians(270)),
+        (math.radians(30), math.radians(45), math.radians(45)),  # alpha = 15 deg -> 0
+    ],
+)
+def test_rectangle_known_outcomes(x0, u, expected):
+    x = sp.simulate_squeeze(RECT, x0, u)
+    assert abs((x - expected + math.pi) % (2 * math.pi) - math.pi) < 1e-12
+
+
+def test_rectangle_basins_boundaries():
+    # basins of alpha: [-atan(1/2), atan(1/2)) -> 0, [atan(1/2), pi - atan(1/2)) -> pi/2
+    eps = 1e-7
+    for alpha, s in [(ATAN_HALF - eps, 0.0), (ATAN_HALF + eps, math.pi / 2),
+                     (math.pi - ATAN_HALF - eps, math.pi / 2), (math.pi - ATAN_HALF + eps, math.pi)]:
+        x = sp.simulate_squeeze(RECT, -alpha, 0.0)
+        assert abs((x + s + math.pi) % (2 * math.pi) - math.pi) < 1e-12
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_final_width_is_a_local_minimum_and_smaller(seed):
+    rng = np.random.default_rng(seed)
+    n = rng.integers(3, 15)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+    part = np.c_[np.cos(ang) * rng.uniform(0.5, 1.5), np.sin(ang)]
+    u = rng.uniform(0, np.pi)
+    x0 = rng.uniform(0, 2 * np.pi, 2000)
+    x1 = sp.simulate_squeeze_many(part, x0, u)
+    w0, w1 = _width(part, x0, u), _width(part, x1, u)
+    assert np.all(w1 <= w0 + 1e-12)
+    d = 1e-6
+    assert np.all(_width(part, x1 + d, u) > w1)
+    assert np.all(_width(part, x1 - d, u) > w1)
+    # rest orientations are idempotent under the same squeeze
+    assert np.allclose(np.mod(sp.simulate_squeeze_many(part, x1, u) - x1 + 1, 2 * np.pi) - 1, 0, atol=1e-12)
+
+
+def test_descent_is_continuous_no_basin_jumping():
+    # dense starts: the final orientation is piecewise constant with as many
+    # jumps as there are maxima of the width in a half turn (here 2 for the rectangle)
+    x0 = np.linspace(0, np.pi, 20001)
+    x1 = sp.simulate_squeeze_many(RECT, x0, 0.0)
+    jumps = np.count_nonzero(np.abs(np.diff(np.unwrap(x1))) > 1e-6)
+    assert jumps == 2
+
+
+def test_right_triangle_inflection_is_passed():
+    tri = [(0.0, 0.0), (3.0, 0.0), (0.0, 2.0)]
+    # every start ends with the hypotenuse against a jaw (one stable alpha mod pi)
+    x1 = sp.simulate_squeeze_many(tri, np.linspace(0, 2 * np.pi, 5000), 0.0)
+    alpha = np.mod(-x1, np.pi)
+    assert np.allclose(alpha, math.atan2(3.0, 2.0), atol=1e-12)
+
+
+def test_angle_array_broadcast():
+    x0 = np.full(4, 0.3)
+    u = np.array([0.0, 0.1, 0.2, 0.3])
+    got = sp.simulate_squeeze_many(RECT, x0, u)
+    want = [sp.simulate_squeeze(RECT, 0.3, a) for a in u]
+    assert np.allclose(got, want)
+
+
+def test_large_polygon_matches_direct_width():
+    rng = np.random.default_rng(3)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, 500))
+    part = np.c_[2 * np.cos(ang), np.sin(ang)]
+    x0 = rng.uniform(0, 2 * np.pi, 300)
+    x1 = sp.simulate_squeeze_many(part, x0, 0.4)
+    w1 = _width(part, x1, 0.4)
+    assert np.all(_width(part, x1 + 1e-7, 0.4) >= w1)
+    assert np.all(_width(part, x1 - 1e-7, 0.4) >= w1)
+
+
+def test_hull_and_errors():
+    h = sp.convex_hull([(0, 0), (1, 0), (1, 1), (0, 1), (0.5, 0.5), (0.5, 0)])
+    assert len(h) == 4
+    area = 0.5 * np.sum(h[:, 0] * np.roll(h[:, 1], -1) - np.roll(h[:, 0], -1) * h[:, 1])
+    assert area == pytest.approx(1.0)  # counter-clockwise
+    for bad in ([(0, 0), (1, 1)], [(0, 0), (1, 1), (2, 2)], [(0, 0), (1, 0), (np.nan, 1)]):
+        with pytest.raises(ValueError):
+            sp.simulate_squeeze(bad, 0.0, 0.0)
+
+
+def test_push_radius_descent():
+    tri = [(0.0, 0.0), (4.0, 0.0), (1.0, 1.0)]
+    c = sp.polygon_centroid(tri)
+    assert np.allclose(c, [5 / 3, 1 / 3])
+    x0 = np.linspace(0, 2 * np.pi, 3000, endpoint=False)
+    u = 0.7
+    x1 = sp.simulate_push_many(tri, x0, u)
+    # the radius function about c in direction u - x decreases and ends at a local minimum
+    def radius(x):
+        a = u - np.atleast_1d(x)
+        v = np.asarray(tri) - c
+        return (np.cos(a)[:, None] * v[None, :, 0] + np.sin(a)[:, None] * v[None, :, 1]).max(axis=1)
+    assert np.all(radius(x1) <= radius(x0) + 1e-12)
+    assert np.all(radius(x1 + 1e-6) > radius(x1)) and np.all(radius(x1 - 1e-6) > radius(x1))
+    # the L-shaped part pushes about its own (non-hull) centroid
+    ell = [(0, 0), (3, 0), (3, 1), (1, 1), (1, 2), (0, 2)]
+    assert np.allclose(sp.polygon_centroid(ell), [1.25, 0.75])  # (3 * (1.5, .5) + (.5, 1.5)) / 4
