@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-from .build import build
+from .build import build, fast_build
 from .checks import check
 from .diagnostics import Diagnostic
 from .model import PlanFile, Span
@@ -25,8 +25,12 @@ class LintResult:
 
 
 def lint_text(text: str, path: str) -> LintResult:
-    tree, syntax, broken = parse_text(text, path)
-    plan = build(tree, path, broken)
+    plan = fast_build(text, path)  # clean files, without Lark; None: take the Lark path
+    if plan is not None:
+        syntax: list[Diagnostic] = []
+    else:
+        tree, syntax, broken = parse_text(text, path)
+        plan = build(tree, path, broken)
     diags = list(syntax) + check(plan)
     return LintResult(path, text, plan, tuple(sorted(diags, key=Diagnostic.sort_key)))
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 from shapely.geometry import LinearRing, LineString, Polygon
 from shapely.validation import explain_validity
@@ -19,6 +20,11 @@ RELATIVE_TOLERANCE = 1e-9
 
 def polygon_problem(coords) -> tuple[str, str] | None:
     """(code, message) for a polygon that is not a simple polygon with area, else None."""
+    return _polygon_problem(tuple(coords))
+
+
+@lru_cache(maxsize=4096)
+def _polygon_problem(coords) -> tuple[str, str] | None:
     distinct = []
     for c in coords:
         if not distinct or c != distinct[-1]:
@@ -101,7 +107,7 @@ def valid_shape(shape) -> bool:
     return True
 
 
-def _outside_box(shape, box: BoxShape, box_polygon, tol: float) -> bool:
+def _outside_box(shape, box: BoxShape, tol: float) -> bool:
     """Whether the shape pokes out of the box by more than `tol` (area, or length for discs).
 
     Discs are tested exactly: the circumscribed polygon the solvers use for an obstacle pokes
@@ -111,7 +117,64 @@ def _outside_box(shape, box: BoxShape, box_polygon, tol: float) -> bool:
         cx, cy, r = shape.center.x, shape.center.y, shape.radius.value
         slack = RELATIVE_TOLERANCE * _scale(box.corners)
         return cx - r < x0 - slack or cx + r > x1 + slack or cy - r < y0 - slack or cy + r > y1 + slack
-    return shape_geometry(shape, outer=True).difference(box_polygon).area > tol
+    (x0, y0), _, (x1, y1), _ = box.corners
+    pts = shape.coords if isinstance(shape, PolygonShape) else shape.corners
+    if all(x0 <= x <= x1 and y0 <= y <= y1 for x, y in pts):
+        return False  # every vertex inside the (convex) box: the shape is inside
+    return shape_geometry(shape, outer=True).difference(Polygon(box.corners)).area > tol
+
+
+def shape_key(shape) -> tuple:
+    """The geometry of a shape without its spans: equal keys, equal geometry."""
+    if isinstance(shape, PointShape):
+        return ("point", shape.point.xy)
+    if isinstance(shape, BoxShape):
+        return ("box", shape.corners)
+    if isinstance(shape, PolygonShape):
+        return ("polygon", shape.coords)
+    return ("disc", shape.center.xy, shape.radius.value)
+
+
+class _SceneGeometry:
+    """The derived geometry of a scene, shared by the scenes and tasks that have it (a file
+    often repeats one geometry with other frictions and errors; shapely work is the cost)."""
+
+    def __init__(self, scene):
+        self.world = scene_world(scene)
+        self.free = self.world.free_space
+        self.tol = self.world.tolerance
+        self.size = self.world.size
+        self.obstacles = self.world.obstacle_union
+        self._free_buffer = None
+        self._boundary_buffer = None
+        self.results: dict = {}
+
+    @property
+    def free_buffer(self):
+        if self._free_buffer is None:
+            self._free_buffer = self.free.buffer(self.tol)
+        return self._free_buffer
+
+    @property
+    def boundary_buffer(self):
+        if self._boundary_buffer is None:
+            self._boundary_buffer = self.free.boundary.buffer(self.tol * 10)
+        return self._boundary_buffer
+
+
+_GEOMETRY_CACHE: dict[tuple, _SceneGeometry] = {}
+_CACHE_LIMIT = 256
+
+
+def scene_geometry(scene) -> _SceneGeometry:
+    key = (scene.bounds.corners,
+           tuple((o.name.text, shape_key(o.shape)) for o in scene.obstacles))
+    g = _GEOMETRY_CACHE.get(key)
+    if g is None:
+        if len(_GEOMETRY_CACHE) >= _CACHE_LIMIT:
+            _GEOMETRY_CACHE.clear()
+        g = _GEOMETRY_CACHE[key] = _SceneGeometry(scene)
+    return g
 
 
 @rule
@@ -126,27 +189,24 @@ class SceneGeometry(Rule):
                 continue
             if not valid_shape(s.bounds):
                 continue
-            bounds = Polygon(s.bounds.corners)
             tol = RELATIVE_TOLERANCE * _scale(s.bounds.corners) ** 2
             usable = True
             for o in s.obstacles:
                 if isinstance(o.shape, PointShape) or not valid_shape(o.shape):
                     usable = False  # reported by Sizes / Polygons
                     continue
-                if _outside_box(o.shape, s.bounds, bounds, tol):
+                if _outside_box(o.shape, s.bounds, tol):
                     yield Diagnostic("E410", f"obstacle '{o.name.text}' is not inside the bounds "
                                              f"of scene '{s.name.text}'", o.span,
                                      hint="free space is the bounds box minus the obstacles; "
                                           "clip the obstacle to the box")
-            if usable:
-                free = scene_world(s).free_space
-                if free.area <= tol:
-                    yield Diagnostic("E414", f"scene '{s.name.text}' has no free space: the "
-                                             "obstacles cover its bounds", s.name.span)
+            if usable and scene_geometry(s).free.area <= tol:
+                yield Diagnostic("E414", f"scene '{s.name.text}' has no free space: the "
+                                         "obstacles cover its bounds", s.name.span)
 
 
-def _usable_scene(plan: PlanFile, name: str):
-    s = plan.scene(name)
+def _usable_scene(scenes: dict, name: str):
+    s = scenes.get(name)
     if s is None or s.bounds is None or not valid_shape(s.bounds):
         return None
     if not all(valid_shape(o.shape) and not isinstance(o.shape, PointShape) for o in s.obstacles):
@@ -159,47 +219,75 @@ class TaskGeometry(Rule):
     codes = ("E411", "E412", "E413")
 
     def check(self, plan: PlanFile):
+        scenes: dict = {}
+        for s in plan.scenes:
+            scenes.setdefault(s.name.text, s)  # the first of duplicates, as plan.scene()
         for t in plan.tasks:
             if t.kind != "reach" or t.scene is None:
                 continue
-            scene = _usable_scene(plan, t.scene.text)
+            scene = _usable_scene(scenes, t.scene.text)
             if scene is None:
                 continue
-            world = scene_world(scene)
-            free = world.free_space
-            if free.is_empty:
+            geo = scene_geometry(scene)
+            if geo.free.is_empty:
                 continue
-            tol = world.tolerance
-            obstacles = world.obstacle_union
             if t.start is not None and valid_shape(t.start):
-                g = shape_geometry(t.start, outer=False)
-                outside = g.difference(free.buffer(tol))
-                inside_obstacle = g.intersection(obstacles).area > tol * world.size
-                if (not outside.is_empty and (outside.area > tol * world.size or g.area == 0)) \
-                        or inside_obstacle:
+                outside, inside_obstacle = self._start(geo, t.start)
+                if outside or inside_obstacle:
                     yield Diagnostic("E411", f"the start region of task '{t.name.text}' is not "
                                              "inside the free space"
                                      + (" (it overlaps an obstacle)" if inside_obstacle else ""),
                                      t.start.span, hint="the start region must lie in the bounds, "
                                                         "clear of every obstacle")
-            boundary = free.boundary
             for g in t.goals:
                 if isinstance(g, GoalEdge):
-                    seg = LineString([g.a.xy, g.b.xy])
-                    if seg.length <= tol:
+                    problem = self._edge(geo, g.a.xy, g.b.xy)
+                    if problem == "zero":
                         yield Diagnostic("E412", "the goal edge has zero length", g.span)
-                        continue
-                    off = seg.difference(boundary.buffer(tol * 10))
-                    if off.length > tol * 10:
+                    elif problem:
                         yield Diagnostic("E412", "the goal edge does not lie on the boundary of "
                                                  f"the free space of scene '{scene.name.text}'",
-                                         g.span, hint=_nearest_edge_hint(world, seg))
+                                         g.span, hint=problem or None)
                 elif isinstance(g, GoalRegion) and valid_shape(g.shape):
-                    region = shape_geometry(g.shape, outer=False)
-                    outside = region.difference(free.buffer(tol))
-                    if not outside.is_empty and (outside.area > tol * world.size or region.area == 0):
+                    if self._region_outside(geo, g.shape):
                         yield Diagnostic("E413", "the goal region is not inside the free space of "
                                                  f"scene '{scene.name.text}'", g.span)
+
+    @staticmethod
+    def _start(geo: _SceneGeometry, shape) -> tuple[bool, bool]:
+        key = ("start", shape_key(shape))
+        if key not in geo.results:
+            g = shape_geometry(shape, outer=False)
+            outside = g.difference(geo.free_buffer)
+            inside_obstacle = g.intersection(geo.obstacles).area > geo.tol * geo.size
+            geo.results[key] = (
+                not outside.is_empty and (outside.area > geo.tol * geo.size or g.area == 0),
+                inside_obstacle)
+        return geo.results[key]
+
+    @staticmethod
+    def _edge(geo: _SceneGeometry, a, b) -> str | None:
+        """None if the edge lies on the boundary; "zero" if it has no length; else a hint."""
+        key = ("edge", a, b)
+        if key not in geo.results:
+            seg = LineString([a, b])
+            if seg.length <= geo.tol:
+                geo.results[key] = "zero"
+            elif seg.difference(geo.boundary_buffer).length > geo.tol * 10:
+                geo.results[key] = _nearest_edge_hint(geo.world, seg) or ""
+            else:
+                geo.results[key] = None
+        return geo.results[key]
+
+    @staticmethod
+    def _region_outside(geo: _SceneGeometry, shape) -> bool:
+        key = ("region", shape_key(shape))
+        if key not in geo.results:
+            region = shape_geometry(shape, outer=False)
+            outside = region.difference(geo.free_buffer)
+            geo.results[key] = not outside.is_empty and (
+                outside.area > geo.tol * geo.size or region.area == 0)
+        return geo.results[key]
 
 
 def _nearest_edge_hint(world, seg: LineString) -> str | None:

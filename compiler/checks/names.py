@@ -35,8 +35,8 @@ class References(Rule):
     codes = ("E201", "E202")
 
     def check(self, plan: PlanFile):
-        scenes = [s.name.text for s in plan.scenes]
-        parts = [p.name.text for p in plan.parts]
+        scenes = {s.name.text for s in plan.scenes}
+        parts = {p.name.text for p in plan.parts}
         for task in plan.tasks:
             ref = task.scene
             if ref is not None and ref.text not in scenes and ref.text not in plan.broken_names:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from shapely.geometry import Point, Polygon
@@ -63,21 +64,30 @@ class PartShape(Rule):
                 continue
             if polygon_problem(p.polygon.coords):
                 continue
-            poly = Polygon(p.polygon.coords)
-            hull = poly.convex_hull
-            size = math.sqrt(hull.area)
-            if hull.area - poly.area > RELATIVE_TOLERANCE * 1e3 * hull.area:
+            convex, k, center_inside = _part_facts(p.polygon.coords,
+                                                   p.center.xy if p.center else None)
+            if not convex:
                 yield Diagnostic("W500", f"part '{name}' is not convex: the squeeze acts on its "
                                          "convex hull", p.polygon.span,
                                  hint="parallel jaws touch only the hull; a push acts on the true "
                                       "centre of mass")
-            k = rotational_symmetry(p.polygon.coords)
             if k > 1:
                 yield Diagnostic("W501", f"part '{name}' has {k}-fold rotational symmetry: its "
                                          f"orientation is only defined up to {360 / k:g} deg",
                                  p.polygon.span)
-            if p.center is not None:
-                if not poly.buffer(RELATIVE_TOLERANCE * size).covers(Point(p.center.xy)):
-                    yield Diagnostic("E502", f"the center ({p.center.x:g}, {p.center.y:g}) of "
-                                             f"part '{name}' lies outside the part", p.center.span,
-                                     hint="the centre of mass of a solid part lies inside it")
+            if p.center is not None and not center_inside:
+                yield Diagnostic("E502", f"the center ({p.center.x:g}, {p.center.y:g}) of "
+                                         f"part '{name}' lies outside the part", p.center.span,
+                                 hint="the centre of mass of a solid part lies inside it")
+
+
+@lru_cache(maxsize=4096)
+def _part_facts(coords, center) -> tuple[bool, int, bool]:
+    """(convex, order of rotational symmetry, center inside) of a valid polygon."""
+    poly = Polygon(coords)
+    hull = poly.convex_hull
+    size = math.sqrt(hull.area)
+    convex = not (hull.area - poly.area > RELATIVE_TOLERANCE * 1e3 * hull.area)
+    k = rotational_symmetry(coords)
+    inside = center is None or poly.buffer(RELATIVE_TOLERANCE * size).covers(Point(center))
+    return convex, k, inside

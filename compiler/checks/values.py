@@ -2,11 +2,24 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 from ..diagnostics import Diagnostic
-from ..model import Angle, BoxShape, DiscShape, Number, PlanFile, PointShape, Task
+from ..model import (
+    Angle,
+    BoxShape,
+    Directions,
+    DiscShape,
+    GoalEdge,
+    GoalRegion,
+    Number,
+    Obstacle,
+    PlanFile,
+    Point,
+    PointShape,
+    PolygonShape,
+    Task,
+)
 from . import Rule, rule
 from .names import did_you_mean
 
@@ -151,17 +164,38 @@ class Sizes(Rule):
                                  hint="give two opposite corners")
 
 
-def _numbers(node):
-    """Every Number in a model node, depth first."""
-    if isinstance(node, Number):
-        yield node
-    elif isinstance(node, (tuple, list)):
-        for n in node:
-            yield from _numbers(n)
-    elif dataclasses.is_dataclass(node) and not isinstance(node, type):
-        for f in dataclasses.fields(node):
-            if f.name not in ("span", "statements"):
-                yield from _numbers(getattr(node, f.name))
+def _numbers(value):
+    """(number or None, x, y, span) for every number in a statement's value: Numbers as
+    themselves, points as their coordinates (a Point keeps floats, not Numbers)."""
+    if isinstance(value, Number):
+        yield value, value.value, 0.0, value.span
+    elif isinstance(value, Angle):
+        yield value.number, value.number.value, 0.0, value.number.span
+    elif isinstance(value, Point):
+        yield None, value.x, value.y, value.span
+    elif isinstance(value, PointShape):
+        yield from _numbers(value.point)
+    elif isinstance(value, BoxShape):
+        yield from _numbers(value.low)
+        yield from _numbers(value.high)
+    elif isinstance(value, PolygonShape):
+        for p in value.points:
+            yield from _numbers(p)
+    elif isinstance(value, DiscShape):
+        yield from _numbers(value.center)
+        yield from _numbers(value.radius)
+    elif isinstance(value, Obstacle):
+        yield from _numbers(value.shape)
+    elif isinstance(value, GoalEdge):
+        yield from _numbers(value.a)
+        yield from _numbers(value.b)
+    elif isinstance(value, GoalRegion):
+        yield from _numbers(value.shape)
+    elif isinstance(value, Directions):
+        if value.count is not None:
+            yield from _numbers(value.count)
+        for a in value.angles:
+            yield from _numbers(a)
 
 
 @rule
@@ -171,8 +205,10 @@ class FiniteNumbers(Rule):
     def check(self, plan: PlanFile):
         for decl in plan.declarations:
             for s in decl.statements:
-                for n in _numbers(s.value):
-                    if not math.isfinite(n.value):
-                        yield Diagnostic("E310", f"the number {n.text[:20]}"
-                                                 f"{'...' if len(n.text) > 20 else ''} is too large",
-                                         n.span, hint="numbers must fit a double (below about 1e308)")
+                for number, x, y, span in _numbers(s.value):
+                    if math.isfinite(x) and math.isfinite(y):
+                        continue
+                    text = number.text if number is not None else "in this point"
+                    what = f"{text[:20]}{'...' if len(text) > 20 else ''}"
+                    yield Diagnostic("E310", f"the number {what} is too large", span,
+                                     hint="numbers must fit a double (below about 1e308)")
