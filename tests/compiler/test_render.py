@@ -1,0 +1,405 @@
+"""Pictures: well-formed SVG whose viewBox holds everything drawn, one element per obstacle,
+goal edge and plan step; the HTML report; the `render` sub-command's output and exit codes.
+
+Hand-built runtime programs exercise the renderers alone; the examples go through the whole
+compile pipeline (with fewer verification runs, to keep the suite quick)."""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import xml.etree.ElementTree as ET
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+from shapely.geometry import LineString, MultiLineString, Point, box
+
+from mplan.compiler.cli import main
+from mplan.compiler.pipeline import CompiledTask, compile_file
+from mplan.compiler.render import report_html, task_svg
+from mplan.compiler.render.svg import num
+from mplan.runtime.program import MotionCommand, Program, Push, Squeeze
+from mplan.runtime.squeeze_physics import simulate_squeeze
+from mplan.runtime.world import World
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+EXAMPLE_FILES = ("chamfered_hole.plan", "funnel.plan", "rectangle.plan", "bracket.plan")
+SVG = "{http://www.w3.org/2000/svg}"
+
+
+# ---------------------------------------------------------------- SVG geometry checker
+
+def _parse(svg_text: str) -> ET.Element:
+    return ET.fromstring(svg_text.encode("utf-8"))
+
+
+def _transform(text: str | None) -> np.ndarray:
+    m = np.eye(3)
+    for name, args in re.findall(r"(\w+)\s*\(([^)]*)\)", text or ""):
+        a = [float(v) for v in re.split(r"[\s,]+", args.strip()) if v]
+        if name == "translate":
+            t = np.array([[1, 0, a[0]], [0, 1, a[1] if len(a) > 1 else 0], [0, 0, 1]])
+        elif name == "scale":
+            t = np.diag([a[0], a[1] if len(a) > 1 else a[0], 1])
+        elif name == "matrix":
+            t = np.array([[a[0], a[2], a[4]], [a[1], a[3], a[5]], [0, 0, 1]])
+        elif name == "rotate":
+            c, s = math.cos(math.radians(a[0])), math.sin(math.radians(a[0]))
+            t = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        else:
+            raise AssertionError(f"unexpected transform {name}")
+        m = m @ t
+    return m
+
+
+def _numbers(text: str) -> list[float]:
+    return [float(v) for v in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", text)]
+
+
+def _element_points(el: ET.Element) -> list[tuple[float, float]]:
+    tag = el.tag.replace(SVG, "")
+    g = el.get
+    if tag == "path":
+        d = g("d", "")
+        assert re.fullmatch(r"[MLZ0-9.\s-]*", d), f"path data must be absolute M/L/Z: {d[:80]}"
+        v = _numbers(d)
+        return list(zip(v[0::2], v[1::2], strict=True))
+    if tag in ("polygon", "polyline"):
+        v = _numbers(g("points", ""))
+        return list(zip(v[0::2], v[1::2], strict=True))
+    if tag == "line":
+        return [(float(g("x1")), float(g("y1"))), (float(g("x2")), float(g("y2")))]
+    if tag == "circle":
+        x, y, r = float(g("cx")), float(g("cy")), float(g("r"))
+        return [(x - r, y - r), (x + r, y + r)]
+    if tag == "rect":
+        x, y, w, h = (float(g(k)) for k in ("x", "y", "width", "height"))
+        return [(x, y), (x + w, y + h)]
+    if tag == "text":
+        return [(float(g("x")), float(g("y")))]
+    return []
+
+
+def drawn_points(root: ET.Element) -> np.ndarray:
+    """Every drawn coordinate, mapped through its ancestors' transforms to viewBox units."""
+    out: list[tuple[float, float]] = []
+
+    def walk(el, m):
+        m = m @ _transform(el.get("transform"))
+        for x, y in _element_points(el):
+            p = m @ np.array([x, y, 1.0])
+            out.append((p[0], p[1]))
+        for child in el:
+            walk(child, m)
+
+    walk(root, np.eye(3))
+    return np.array(out)
+
+
+def view_box(root: ET.Element) -> tuple[float, float, float, float]:
+    x, y, w, h = (float(v) for v in root.get("viewBox").split())
+    return x, y, w, h
+
+
+def assert_inside_view_box(root: ET.Element, extra=()) -> None:
+    x, y, w, h = view_box(root)
+    pts = drawn_points(root)
+    if len(extra):
+        pts = np.vstack([pts, np.asarray(extra, dtype=float)])
+    eps = 1e-3 * max(w, h)
+    assert len(pts) > 10
+    assert pts[:, 0].min() >= x - eps and pts[:, 0].max() <= x + w + eps, (pts[:, 0].min(), pts[:, 0].max(), x, w)
+    assert pts[:, 1].min() >= y - eps and pts[:, 1].max() <= y + h + eps, (pts[:, 1].min(), pts[:, 1].max(), y, h)
+
+
+def by_class(root: ET.Element, cls: str) -> list[ET.Element]:
+    return [e for e in root.iter() if cls in (e.get("class") or "").split()]
+
+
+def ids(root: ET.Element) -> list[str]:
+    return [e.get("id") for e in root.iter() if e.get("id")]
+
+
+def _scene_extent(world: World, program: Program) -> list[tuple[float, float]]:
+    """The scene's own geometry in viewBox units (y flipped), computed from the program."""
+    x0, y0, x1, y1 = world.bounds
+    pts = [(x0, -y0), (x1, -y1)]
+    for g in (program.start, program.goal, *(s.subgoal for s in program.steps)):
+        bx0, by0, bx1, by1 = g.bounds
+        pts += [(bx0, -by0), (bx1, -by1)]
+    return pts
+
+
+# ---------------------------------------------------------------- hand-built programs
+
+def funnel_world() -> World:
+    return World(bounds=(0, 0, 100, 100),
+                 obstacles=(("left", ((0, 0), (45, 0), (45, 10), (0, 60))),
+                            ("right", ((55, 0), (100, 0), (100, 60), (55, 10)))),
+                 friction_coefficient=0.18, control_error=math.radians(5), sensing_error=0.5)
+
+
+def reach_task(goal=None, steps=None) -> CompiledTask:
+    world = funnel_world()
+    goal = goal if goal is not None else LineString([(45, 0), (55, 0)])
+    steps = steps or (
+        MotionCommand(math.radians(225), "stick", LineString([(0, 60), (45, 10)])),
+        MotionCommand(math.radians(270), "stick", goal),
+    )
+    program = Program("drop", "reach", tuple(steps), world=world, start=box(20, 70, 80, 90), goal=goal)
+    return CompiledTask("drop", "reach", program, {"name": "drop", "kind": "reach"})
+
+
+def squeeze_task(vertices=((0, 0), (2, 0), (2, 1), (0, 1)), angles_deg=(0, 45), kind="squeeze") -> CompiledTask:
+    step = Push if kind == "push" else Squeeze
+    program = Program("orient", kind, tuple(step(math.radians(a)) for a in angles_deg),
+                      part=tuple(vertices), period=math.pi, final_orientations=(math.radians(135),))
+    return CompiledTask("orient", kind, program, {"name": "orient", "kind": kind, "steps": [
+        {"action": kind, "angle_deg": a} for a in angles_deg]})
+
+
+def test_reach_svg_is_well_formed_and_the_view_box_holds_the_scene():
+    task = reach_task()
+    text = task_svg(task)
+    assert text.startswith("<?xml")
+    root = _parse(text)
+    assert root.tag == f"{SVG}svg"
+    assert_inside_view_box(root, _scene_extent(task.program.world, task.program))
+
+
+def test_reach_svg_has_one_element_per_obstacle_goal_edge_and_step():
+    goal = MultiLineString([[(45, 0), (50, 0)], [(50, 0), (55, 0)]])
+    task = reach_task(goal=goal, steps=(MotionCommand(math.radians(270), "stick", goal),))
+    root = _parse(task_svg(task))
+    obstacles = by_class(root, "obstacle")
+    assert sorted(e.get("id") for e in obstacles) == ["obstacle-left", "obstacle-right"]
+    assert len(by_class(root, "goal-edge")) == 2
+    steps = by_class(root, "plan-step")
+    assert [s.get("data-step") for s in steps] == ["1"]
+    assert len(ids(root)) == len(set(ids(root))), "ids are unique"
+
+
+def test_reach_steps_carry_preimage_cone_direction_sticking_edges_and_trajectories():
+    task = reach_task()
+    root = _parse(task_svg(task))
+    steps = by_class(root, "plan-step")
+    assert [s.get("data-step") for s in steps] == ["1", "2"]
+    for s in steps:
+        assert len(by_class(s, "cone")) == 1 and len(by_class(s, "direction")) == 1
+        assert by_class(s, "subgoal")
+        assert by_class(s, "sticking-edge"), "sticking is possible somewhere for every step"
+    assert steps[0].get("data-direction-deg") == "225" and steps[1].get("data-direction-deg") == "270"
+    # the preimage comes from the planner's backprojection when the document has none
+    pre = by_class(root, "preimage")
+    assert {p.get("data-step") for p in pre} <= {"1", "2"}
+    # the floor of the throat is a sticking edge under 270 deg (it is the goal edge)
+    floor = [e for e in by_class(steps[1], "sticking-edge") if e.get("data-obstacle") == "bounds"]
+    assert any(_numbers(e.get("d")) in ([45, 0, 55, 0], [55, 0, 45, 0]) for e in floor)
+    runs = by_class(root, "trajectory")
+    assert len(runs) >= 6 and {r.get("data-step") for r in runs} == {"1", "2"}
+    # the second step's runs start where the first step's ended (chained simulation)
+    first = {r.get("id").rsplit("-", 1)[1]: r for r in runs if r.get("data-step") == "1"}
+    for r in runs:
+        if r.get("data-step") == "2":
+            a = _numbers(first[r.get("id").rsplit("-", 1)[1]].get("points"))[-2:]
+            b = _numbers(r.get("points"))[:2]
+            assert np.allclose(a, b, atol=2e-3)
+    # a legend and upright step numbers outside the flipped scene group
+    assert by_class(root, "legend") and len(by_class(root, "step-label")) == 2
+    scene = by_class(root, "scene")[0]
+    assert scene.get("transform") == "scale(1,-1)"
+    assert not [e for e in scene.iter() if e.tag == f"{SVG}text"]
+
+
+def test_reach_with_a_start_point_and_a_goal_region_and_id_prefix():
+    world = funnel_world()
+    goal = box(45, 0, 55, 9)
+    program = Program("t", "reach", (MotionCommand(math.radians(270), "sense", goal),), world=world,
+                      start=Point(50, 80), goal=goal)
+    root = _parse(task_svg(CompiledTask("t", "reach", program, {}), id_prefix="t--"))
+    assert by_class(root, "goal-region") and not by_class(root, "goal-edge")
+    assert all(i.startswith("t--") for i in ids(root))
+    assert_inside_view_box(root, _scene_extent(world, program))
+
+
+def test_rendering_is_deterministic():
+    assert task_svg(reach_task()) == task_svg(reach_task())
+    assert task_svg(squeeze_task()) == task_svg(squeeze_task())
+
+
+def test_squeeze_svg_panels_and_plan_poses():
+    task = squeeze_task()
+    root = _parse(task_svg(task))
+    assert_inside_view_box(root)
+    assert len(by_class(root, "part")) == 1 + 3 * 5 and by_class(root, "convex-hull")
+    assert by_class(root, "width-function") and by_class(root, "squeeze-function-steps")
+    # a 2 x 1 rectangle: minima at 0, 90, 180, 270; maxima at the diagonals
+    mins = sorted(float(e.get("data-deg")) for e in by_class(root, "minimum"))
+    assert np.allclose(mins, [0, 90, 180, 270], atol=1e-6)
+    maxs = sorted(float(e.get("data-deg")) for e in by_class(root, "maximum"))
+    d = math.degrees(math.atan2(1, 2))
+    assert np.allclose(maxs, [d, 180 - d, 180 + d, 360 - d], atol=1e-3)
+    assert len(by_class(root, "basin")) >= 4
+    steps = by_class(root, "plan-step")
+    assert [s.get("data-step") for s in steps] == ["1", "2"]
+    for s in steps:
+        poses = by_class(s, "pose")
+        assert len(poses) == 5 and all(len(by_class(p, "jaw")) == 2 for p in poses)
+    # every column ends in the same pose (up to the part's 180 deg symmetry) -- the runtime's physics
+    last = [float(p.get("data-orientation-deg")) for p in by_class(steps[-1], "pose")]
+    assert all(abs(((a - last[0]) + 90) % 180 - 90) < 1e-3 for a in last)
+    x = math.radians(20)
+    for u in (0.0, math.radians(45)):
+        x = simulate_squeeze(task.program.part, x, u)
+    assert float(by_class(steps[-1], "pose")[0].get("data-orientation-deg")) == pytest.approx(
+        float(num(math.degrees(x) % 360)), abs=1e-3)
+
+
+def test_jaws_are_perpendicular_to_the_squeeze_direction():
+    root = _parse(task_svg(squeeze_task(angles_deg=(0, 30))))
+    step2 = [s for s in by_class(root, "plan-step") if s.get("data-step") == "2"][0]
+    for jaw in by_class(step2, "jaw"):
+        x1, y1, x2, y2 = (float(jaw.get(k)) for k in ("x1", "y1", "x2", "y2"))
+        # the bar runs along (cos 120, sin 120) in y-up coordinates: perpendicular to 30 deg
+        angle = math.degrees(math.atan2(-(y2 - y1), x2 - x1)) % 180
+        assert angle == pytest.approx(120, abs=0.01)
+
+
+def test_push_svg_draws_a_radius_function_and_one_fence():
+    task = squeeze_task(vertices=((0, 0), (3, 0), (3, 1), (0, 1)), angles_deg=(0, 90), kind="push")
+    root = _parse(task_svg(task))
+    assert_inside_view_box(root)
+    assert by_class(root, "radius-function") and by_class(root, "push-function-steps")
+    for s in by_class(root, "plan-step"):
+        assert all(len(by_class(p, "fence")) == 1 for p in by_class(s, "pose"))
+
+
+# ---------------------------------------------------------------- the examples
+
+@pytest.fixture(scope="module")
+def compiled():
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = compile_file(str(EXAMPLES / name), runs_per_step=50, samples=500)
+        return cache[name]
+    return get
+
+
+def _goal_segments(goal) -> int:
+    if isinstance(goal, LineString):
+        return 1
+    if isinstance(goal, MultiLineString):
+        return len(goal.geoms)
+    return sum(_goal_segments(g) for g in getattr(goal, "geoms", []))
+
+
+@pytest.mark.parametrize("name", EXAMPLE_FILES)
+def test_example_pictures(compiled, name):
+    result = compiled(name)
+    assert result.tasks, result.diagnostics
+    for task in result.tasks:
+        root = _parse(task_svg(task, plan=result.lint.plan))
+        assert len(ids(root)) == len(set(ids(root)))
+        steps = by_class(root, "plan-step")
+        assert [s.get("data-step") for s in steps] == [str(i + 1) for i in range(len(task.program.steps))]
+        if task.kind == "reach":
+            world = task.program.world
+            assert_inside_view_box(root, _scene_extent(world, task.program))
+            assert sorted(e.get("id") for e in by_class(root, "obstacle")) == sorted(
+                f"obstacle-{n}" for n, _ in world.obstacles)
+            assert len(by_class(root, "goal-edge")) == _goal_segments(task.program.goal)
+            assert len(by_class(root, "preimage")) == len(task.program.steps)
+            assert len(by_class(root, "cone")) == len(task.program.steps)
+        else:
+            assert_inside_view_box(root)
+            assert len(by_class(root, "pose")) == 5 * (len(task.program.steps) + 1)
+
+
+class _Ids(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids, self.hrefs, self.tags, self.srcs = [], [], set(), []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.add(tag)
+        if "id" in a:
+            self.ids.append(a["id"])
+        if "href" in a:
+            self.hrefs.append(a["href"])
+        if "src" in a:
+            self.srcs.append(a["src"])
+
+
+@pytest.mark.parametrize("name", EXAMPLE_FILES)
+def test_example_report_is_self_contained_with_anchors_and_contents(compiled, name):
+    result = compiled(name)
+    html = report_html(result)
+    p = _Ids()
+    p.feed(html)
+    assert len(p.ids) == len(set(p.ids)), "ids are unique across the pictures of one page"
+    for t in result.lint.plan.tasks:
+        assert f"task-{t.name.text}" in p.ids and f"#task-{t.name.text}" in p.hrefs
+    assert "diagnostics" in p.ids
+    assert "script" not in p.tags and "img" not in p.tags and "link" not in p.tags and not p.srcs
+    assert all(h.startswith("#") for h in p.hrefs)
+    assert "url(" not in html and "@import" not in html and "@font-face" not in html
+    for t in result.tasks:
+        assert html.count(f'class="plan-row"') >= len(t.program.steps)
+    for d in result.lint.diagnostics:
+        assert d.code in html and d.message.split("'")[0] in html
+
+
+def test_report_shows_a_task_without_a_plan(compiled):
+    result = compiled("funnel.plan")
+    failed = {t.name.text for t in result.lint.plan.tasks} - {t.name for t in result.tasks}
+    html = report_html(result)
+    for name in failed:
+        section = html.split(f'id="task-{name}"', 1)[1].split("</section>", 1)[0]
+        assert "No plan" in section and "E70" in section
+
+
+# ---------------------------------------------------------------- the command
+
+def test_cli_writes_an_svg_and_a_report(tmp_path, capsys):
+    out = tmp_path / "block.svg"
+    assert main(["render", str(EXAMPLES / "rectangle.plan"), "-o", str(out)]) == 0
+    _parse(out.read_text())
+    html = tmp_path / "r.html"
+    assert main(["render", str(EXAMPLES / "rectangle.plan"), "-o", str(html)]) == 0
+    assert 'id="task-orient_block"' in html.read_text()
+    assert sorted(os.listdir(tmp_path)) == ["block.svg", "r.html"], "no temporary files left"
+    assert "W501" in capsys.readouterr().err, "lint diagnostics are printed"
+
+
+def test_cli_usage_errors(tmp_path, capsys):
+    plan = str(EXAMPLES / "chamfered_hole.plan")
+    assert main(["render", plan, "-o", str(tmp_path / "x.svg")]) == 2  # two tasks, no --task
+    assert "--task" in capsys.readouterr().err
+    assert main(["render", plan, "--task", "nope", "-o", str(tmp_path / "x.svg")]) == 2
+    assert main(["render", str(tmp_path / "missing.plan"), "-o", str(tmp_path / "x.svg")]) == 2
+    assert main(["render", plan, "-o", str(tmp_path / "x.png")]) == 2
+    assert os.listdir(tmp_path) == []
+
+
+def test_cli_input_errors_write_nothing(tmp_path, capsys):
+    bad = tmp_path / "bad.plan"
+    bad.write_text("part p {\n    polygon (0, 0) (1, 0)\n}\ntask t {\n    squeeze q\n}\n")
+    out = tmp_path / "out.html"
+    assert main(["render", str(bad), "-o", str(out)]) == 1
+    assert not out.exists()
+    assert "error" in capsys.readouterr().err
+
+
+def test_cli_svg_of_one_task_selected_from_several(tmp_path):
+    out = tmp_path / "bracket.svg"
+    assert main(["render", str(EXAMPLES / "chamfered_hole.plan"), "--task", "orient_bracket",
+                 "-o", str(out)]) == 0
+    root = _parse(out.read_text())
+    assert root.get("data-task") == "orient_bracket"
