@@ -40,7 +40,8 @@ def output_format(path: str, given: str | None) -> str | None:
 
 def cmd_render(args) -> int:
     from ..commands import write_atomically
-    from ..pipeline import UnknownTask, compile_file
+    from ..lint import lint_file
+    from ..pipeline import UnknownTask, compile_file, select_tasks
 
     fmt = output_format(args.output, args.format)
     if fmt is None:
@@ -49,6 +50,18 @@ def cmd_render(args) -> int:
     if not os.path.isfile(args.file):
         _error(f"no such file: {args.file}")
         return EXIT_USAGE
+    early = lint_file(args.file)  # cheap: usage errors are reported before any planning
+    if early.plan is not None and not early.errors:
+        try:
+            select_tasks(early.plan, args.task)
+        except UnknownTask as e:
+            _error(str(e))
+            return EXIT_USAGE
+        if fmt == "svg" and args.task is None and len(early.plan.tasks) > 1:
+            names = ", ".join(t.name.text for t in early.plan.tasks)
+            _error(f"{args.file} has {len(early.plan.tasks)} tasks ({names}): choose one with "
+                   f"--task, or write an .html report of all")
+            return EXIT_USAGE
     try:
         result = compile_file(args.file, args.task)
     except UnknownTask as e:
@@ -63,11 +76,6 @@ def cmd_render(args) -> int:
         print(render_text(result.diagnostics, sources), file=sys.stderr)
     if lint.errors or lint.plan is None:
         return EXIT_ERRORS
-    if fmt == "svg" and args.task is None and len(lint.plan.tasks) > 1:
-        names = ", ".join(t.name.text for t in lint.plan.tasks)
-        _error(f"{args.file} has {len(lint.plan.tasks)} tasks ({names}): choose one with --task, "
-               f"or write an .html report of all")
-        return EXIT_USAGE
     if not result.ok and (fmt == "svg" or not result.tasks):
         return EXIT_ERRORS
     if not result.tasks:

@@ -1,0 +1,146 @@
+"""The HTML report renders in a real browser: headless Chromium screenshots the report of each
+example; the image has the window's size and is not blank. The PNG is decoded here with zlib
+and struct (no imaging library). Skipped only when Chromium is not installed."""
+
+from __future__ import annotations
+
+import shutil
+import struct
+import subprocess
+import tempfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mplan.compiler.pipeline import compile_file
+from mplan.compiler.render import report_html
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+WIDTH, HEIGHT = 1000, 1400
+FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--disable-quic", "--hide-scrollbars")
+
+
+def _chromium() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+CHROMIUM = _chromium()
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (apt-get install chromium)")
+
+
+# ---------------------------------------------------------------- a small PNG decoder
+
+def decode_png(data: bytes) -> tuple[int, int, int, bytearray]:
+    """(width, height, channels, raw rows without filter bytes) of an 8-bit RGB/RGBA/grey PNG."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    pos, idat, width = 8, bytearray(), None
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos:pos + 4])
+        kind = data[pos + 4:pos + 8]
+        body = data[pos + 8:pos + 8 + length]
+        pos += 12 + length
+        if kind == b"IHDR":
+            width, height, depth, colour, _, _, interlace = struct.unpack(">IIBBBBB", body)
+            assert depth == 8 and interlace == 0, (depth, interlace)
+            channels = {0: 1, 2: 3, 4: 2, 6: 4}[colour]
+        elif kind == b"IDAT":
+            idat += body
+        elif kind == b"IEND":
+            break
+    assert width is not None, "no IHDR"
+    raw = zlib.decompress(bytes(idat))
+    stride = width * channels
+    out = bytearray(height * stride)
+    prev = bytearray(stride)
+    for y in range(height):
+        start = y * (stride + 1)
+        ftype, line = raw[start], bytearray(raw[start + 1:start + 1 + stride])
+        if ftype == 1:  # Sub: a running sum per channel (numpy, for speed)
+            acc = np.frombuffer(bytes(line), dtype=np.uint8).reshape(width, channels).astype(np.int64)
+            line = bytearray((np.cumsum(acc, axis=0) & 0xFF).astype(np.uint8).tobytes())
+        elif ftype == 2:  # Up
+            line = bytearray(((np.frombuffer(bytes(line), dtype=np.uint8).astype(np.int64)
+                               + np.frombuffer(bytes(prev), dtype=np.uint8)) & 0xFF).astype(np.uint8).tobytes())
+        elif ftype == 3:
+            for i in range(stride):
+                left = line[i - channels] if i >= channels else 0
+                line[i] = (line[i] + ((left + prev[i]) >> 1)) & 0xFF
+        elif ftype == 4:
+            for i in range(stride):
+                a = line[i - channels] if i >= channels else 0
+                b, c = prev[i], prev[i - channels] if i >= channels else 0
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                pred = a if pa <= pb and pa <= pc else b if pb <= pc else c
+                line[i] = (line[i] + pred) & 0xFF
+        else:
+            assert ftype == 0, f"bad filter {ftype}"
+        out[y * stride:(y + 1) * stride] = line
+        prev = line
+    return width, height, channels, out
+
+
+def grey_stats(width, height, channels, pixels, step: int = 3) -> tuple[float, float, int]:
+    """Mean and variance of the grey level over a grid of pixels, and how many distinct levels."""
+    values = []
+    stride = width * channels
+    for y in range(0, height, step):
+        row = y * stride
+        for x in range(0, width, step):
+            i = row + x * channels
+            if channels >= 3:
+                values.append((pixels[i] * 299 + pixels[i + 1] * 587 + pixels[i + 2] * 114) // 1000)
+            else:
+                values.append(pixels[i])
+    mean = sum(values) / len(values)
+    var = sum((v - mean) ** 2 for v in values) / len(values)
+    return mean, var, len(set(values))
+
+
+def test_the_decoder_reads_a_png_it_did_not_write():
+    # a 2 x 2 RGB image, rows filtered with Sub and Up
+    rows = b"\x01" + bytes([10, 20, 30, 5, 5, 5]) + b"\x02" + bytes([1, 1, 1, 0, 0, 0])
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 2, 2, 8, 2, 0, 0, 0))
+           + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
+    w, h, c, px = decode_png(png)
+    assert (w, h, c) == (2, 2, 3)
+    assert list(px) == [10, 20, 30, 15, 25, 35, 11, 21, 31, 15, 25, 35]
+
+
+def screenshot(html_path: Path, png_path: Path) -> bytes:
+    with tempfile.TemporaryDirectory(prefix="mplan-chromium-") as profile:
+        cmd = [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", f"--screenshot={png_path}",
+               f"--window-size={WIDTH},{HEIGHT}", html_path.resolve().as_uri()]
+        proc = subprocess.run(cmd, capture_output=True, timeout=120, check=False)
+    assert png_path.exists(), f"chromium wrote no screenshot (exit {proc.returncode}): {proc.stderr[-2000:]!r}"
+    return png_path.read_bytes()
+
+
+@pytest.mark.parametrize("name", ["chamfered_hole.plan", "funnel.plan", "rectangle.plan", "bracket.plan"])
+def test_report_renders_in_chromium(tmp_path, name):
+    result = compile_file(str(EXAMPLES / name), runs_per_step=50, samples=500)
+    assert result.tasks, result.diagnostics
+    html = tmp_path / "report.html"
+    html.write_text(report_html(result), encoding="utf-8")
+    png = screenshot(html, tmp_path / "report.png")
+    w, h, c, px = decode_png(png)
+    assert (w, h) == (WIDTH, HEIGHT)
+    mean, var, levels = grey_stats(w, h, c, px)
+    assert var > 200, f"the screenshot looks blank (grey variance {var:.1f})"
+    assert levels > 20 and 100 < mean < 254, (mean, levels)
+    # the top of the page holds the title and the contents, the rest the first task's picture:
+    # both halves carry ink
+    half = (h // 2) * w * c
+    for part, rows in ((px[:half], h // 2), (px[half:], h - h // 2)):
+        assert grey_stats(w, rows, c, part, step=4)[1] > 50
