@@ -43,9 +43,9 @@ def main(argv=None) -> int:
         t = time.perf_counter()
         result = compile_file(path)
         compile_s = time.perf_counter() - t
-        svg = [_median(lambda task=task: task_svg(task, plan=result.lint.plan), args.runs)
+        svg = [_median(lambda task=task, r=result: task_svg(task, plan=r.lint.plan), args.runs)
                for task in result.tasks]
-        html = _median(lambda: report_html(result), args.runs)
+        html = _median(lambda r=result: report_html(r), args.runs)
         over |= html > BUDGET_SECONDS or any(s > BUDGET_SECONDS for s in svg)
         svg_text = ", ".join(f"{task.name} {s:.3f}" for task, s in zip(result.tasks, svg, strict=True))
         print(f"{Path(path).name:<22} {compile_s:>10.2f} {svg_text:>28} {html:>8.3f}")

@@ -12,13 +12,22 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from mplan.runtime.mechanics import sticking_edges, sticking_vertices
+from mplan.runtime.program import MotionCommand, Program
 from shapely.geometry import LineString, MultiLineString, Point, Polygon, shape
 from shapely.geometry.base import BaseGeometry
 
-from mplan.runtime.mechanics import sticking_edges, sticking_vertices
-from mplan.runtime.program import MotionCommand, Program
-
-from .svg import Bounds, Ids, areal_part, geometry_path, lineal_part, num, point_list, render_template, step_colour
+from .svg import (
+    Bounds,
+    Ids,
+    areal_part,
+    geometry_path,
+    lineal_part,
+    num,
+    point_list,
+    render_template,
+    step_colour,
+)
 
 #: Simulated runs drawn per picture (chained through the steps), and their seed.
 TRAJECTORIES = 6

@@ -15,8 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from shapely.geometry import LineString, MultiLineString, Point, box
-
 from mplan.compiler.cli import main
 from mplan.compiler.pipeline import CompiledTask, compile_file
 from mplan.compiler.render import report_html, task_svg
@@ -24,6 +22,7 @@ from mplan.compiler.render.svg import num
 from mplan.runtime.program import MotionCommand, Program, Push, Squeeze
 from mplan.runtime.squeeze_physics import simulate_squeeze
 from mplan.runtime.world import World
+from shapely.geometry import LineString, MultiLineString, Point, box
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
@@ -351,7 +350,7 @@ def test_example_report_is_self_contained_with_anchors_and_contents(compiled, na
     assert all(h.startswith("#") for h in p.hrefs)
     assert "url(" not in html and "@import" not in html and "@font-face" not in html
     for t in result.tasks:
-        assert html.count(f'class="plan-row"') >= len(t.program.steps)
+        assert html.count('class="plan-row"') >= len(t.program.steps)
     for d in result.lint.diagnostics:
         assert d.code in html and d.message.split("'")[0] in html
 

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from mplan.compiler.pipeline import compile_file
 from mplan.compiler.render import report_html
 
