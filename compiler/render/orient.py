@@ -138,7 +138,7 @@ def _nice_ticks(lo: float, hi: float, n: int = 4) -> list[float]:
     raw = span / n
     mag = 10 ** math.floor(math.log10(raw))
     step = min((m * mag for m in (1, 2, 2.5, 5, 10) if m * mag >= raw), default=raw)
-    start = math.ceil(lo / step) * step
+    start = math.ceil(lo / step - 1e-6) * step
     return [start + k * step for k in range(int((hi - start) / step + 1e-9) + 1)]
 
 
