@@ -40,7 +40,7 @@ __all__ = [
 REL_TOL = 1e-9
 
 TWO_PI = 2.0 * math.pi
-_BISECT_ITERS = 60
+_BISECT_ITERS = 44  # interval halvings: T/4 * 2**-44 < 1e-13 rad
 
 
 class DegeneratePart(ValueError):
@@ -432,7 +432,12 @@ def _recover(core: _Core, intervals):
 
 
 def _works(core: _Core, us, e: float) -> bool:
-    """Exact interval propagation with every action off by anything in [-e, e]."""
+    """Exact interval propagation with every action off by anything in [-e, e].
+
+    The state is the set of possible stable values (indices modulo T); each
+    value's orientation is known up to the error of the action that produced it,
+    so the relative angle seen by the next action is known up to 2 e.
+    """
     M, V, t, kp = core.M, core.V, core.T, core.kp
     cur = np.arange(kp)  # after the first action every stable value is possible
     for prev_u, u in zip(us[:-1], us[1:], strict=True):
@@ -444,16 +449,29 @@ def _works(core: _Core, us, e: float) -> bool:
         i_hi = np.searchsorted(M, hi, side="right") - 1
         if np.any(i_hi - i_lo >= kp):
             return False
-        cur = np.unique(np.concatenate([np.arange(a, b + 1) for a, b in zip(i_lo, i_hi, strict=True)]) % kp)
+        cover = np.zeros(len(M) + 1, dtype=np.int64)
+        np.add.at(cover, i_lo, 1)
+        np.add.at(cover, i_hi + 1, -1)
+        hit = np.flatnonzero(np.cumsum(cover) > 0)
+        cur = np.unique(hit % kp)
     return len(cur) == 1
 
 
-def _exact_margin(core: _Core, us, action_period: float) -> float:
+def _exact_margin(core: _Core, us, slacks, action_period: float) -> float:
+    """Supremum of the errors the plan tolerates (exact interval propagation).
+
+    ``min(slack) / 4`` always works (two consecutive actions can be off by 2 e
+    relative to each other); usually it is also the supremum, which one
+    propagation just above it confirms; otherwise bisection finds the supremum.
+    """
     if len(us) == 1:
         return 0.5 * action_period
     if not _works(core, us, 0.0):
         raise RuntimeError("internal error: recovered plan does not work without errors")
-    lo, hi = 0.0, 0.5 * core.T
+    base = 0.25 * min(slacks)
+    if not _works(core, us, base * (1 + 1e-9) + 1e-15):
+        return base
+    lo, hi = base, 0.5 * core.T
     for _ in range(_BISECT_ITERS):
         mid = 0.5 * (lo + hi)
         if _works(core, us, mid):
@@ -480,8 +498,8 @@ def _best_plan(core: _Core, e_req: float, action_period: float, what: str):
             else:
                 hi = mid
         best = _search(core, lo)
-        us, final, _ = _recover(core, best)
-        margin = _exact_margin(core, us, action_period)
+        us, final, slacks = _recover(core, best)
+        margin = _exact_margin(core, us, slacks, action_period)
         if margin >= e_req:
             return us, final, margin
         raise NoPlan(
@@ -500,8 +518,8 @@ def _best_plan(core: _Core, e_req: float, action_period: float, what: str):
             else:
                 hi = mid
         intervals = _search(core, lo)
-    us, final, _ = _recover(core, intervals)
-    margin = _exact_margin(core, us, action_period)
+    us, final, slacks = _recover(core, intervals)
+    margin = _exact_margin(core, us, slacks, action_period)
     return us, final, margin
 
 

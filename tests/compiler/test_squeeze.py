@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from mplan.compiler.solvers.squeeze import (
     REL_TOL,
     DegeneratePart,
