@@ -1,0 +1,105 @@
+"""Sensorless orienting by pushing with a single fence (same search as squeezing).
+
+Model: a straight fence pushes the part quasi-statically; the part turns until
+the distance from its centre of mass to the fence (the radius function) reaches
+a local minimum.  Conventions mirror :mod:`mplan.compiler.solvers.squeeze`:
+
+* a push at world angle ``u``: the fence is the support line of the part with
+  outward normal ``u`` (the fence sits on the ``+u`` side and moves towards
+  ``-u``); ``u`` is a direction, so angles are reported in [0, 2 pi);
+* ``alpha = u - x``; the radius function ``R(phi) = max_i (v_i - c) . e(phi)``
+  about the centre ``c`` (declared pose) has period 2 pi; a push takes alpha to
+  the local minimum of ``R`` reached by descent, ``x' = u - p(alpha)``;
+* the centre defaults to the area centroid of the polygon as given (not of its
+  hull); it must lie strictly inside the hull.
+
+``plan_push`` returns a :class:`~mplan.compiler.solvers.squeeze.SqueezePlan`
+with ``kind == "push"``: ``steps`` are fence angles (first at 0),
+``period_rad`` the period of the push function (2 pi unless the part is
+rotationally symmetric about c, so an asymmetric part is oriented completely),
+``margin_rad`` the tolerated fence-angle error (pi for a single push).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from mplan.compiler.solvers.squeeze import (
+    TWO_PI,
+    DegeneratePart,
+    SqueezeFunction,
+    SqueezePlan,
+    _as_points,
+    _extrema,
+    _make_plan,
+    _pieces,
+    _Piecewise,
+    _size,
+    convex_hull,
+)
+
+__all__ = ["RadiusFunction", "polygon_centroid", "radius_function", "push_function", "plan_push"]
+
+
+def polygon_centroid(vertices) -> np.ndarray:
+    """Area centroid of the simple polygon with these vertices (in order)."""
+    p = _as_points(vertices)
+    q = np.roll(p, -1, axis=0)
+    cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
+    area = 0.5 * float(cross.sum())
+    size = _size(p)
+    if abs(area) <= 1e-9 * size * size:
+        raise DegeneratePart("polygon has zero area: no centre of mass")
+    cx = float(((p[:, 0] + q[:, 0]) * cross).sum()) / (6 * area)
+    cy = float(((p[:, 1] + q[:, 1]) * cross).sum()) / (6 * area)
+    return np.array([cx, cy])
+
+
+class RadiusFunction:
+    """Exact radius function about ``center``, period 2 pi; extrema in [0, 2 pi)."""
+
+    period = TWO_PI
+
+    def __init__(self, hull: np.ndarray, center):
+        self.hull = hull
+        self.center = np.asarray(center, dtype=float)
+        self.size = _size(hull)
+        breaks, w = _pieces(hull, TWO_PI, center=self.center)
+        self._f = _Piecewise(breaks, w, TWO_PI, self.size)
+        # pieces are concave where positive: the minimum is at a breakpoint
+        ends = self._f.evaluate(breaks[:-1])
+        if np.min(ends) <= self._f.tol:
+            raise DegeneratePart("the centre of mass must lie strictly inside the part's hull")
+        mins, maxs = _extrema(self._f)
+        self.minima = np.sort(np.mod(mins, TWO_PI))
+        self.maxima = np.sort(np.mod(maxs, TWO_PI))
+
+    def evaluate(self, phi) -> np.ndarray:
+        return self._f.evaluate(phi)
+
+
+def _center(vertices, center):
+    return polygon_centroid(vertices) if center is None else np.asarray(center, dtype=float)
+
+
+def radius_function(vertices, center=None) -> RadiusFunction:
+    hull = convex_hull(vertices)
+    return RadiusFunction(hull, _center(vertices, center))
+
+
+def push_function(vertices, center=None) -> SqueezeFunction:
+    """The push function as a step function on [0, 2 pi) (see SqueezeFunction)."""
+    rf = radius_function(vertices, center)
+    return SqueezeFunction(rf.minima, rf.maxima, TWO_PI)
+
+
+def plan_push(vertices, *, center=None, gripper_error_rad: float = 0.0) -> SqueezePlan:
+    """Shortest push plan (unverified), same search and margin rules as plan_squeeze."""
+    hull = convex_hull(vertices)
+    c = _center(vertices, center)
+    if not np.all(np.isfinite(c)) or c.shape != (2,):
+        raise ValueError(f"center must be a finite (x, y) point, got {center!r}")
+    rf = RadiusFunction(hull, c)
+    sf = SqueezeFunction(rf.minima, rf.maxima, TWO_PI)
+    return _make_plan(hull, sf, float(gripper_error_rad), "push")
+
+
