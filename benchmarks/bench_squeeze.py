@@ -17,7 +17,7 @@ import statistics
 import time
 
 import numpy as np
-from mplan.compiler.solvers.squeeze import convex_hull, plan_squeeze
+from mplan.compiler.solvers.squeeze import convex_hull, plan_squeeze, squeeze_function
 from mplan.compiler.verify.squeeze import verify_squeeze_plan
 
 
@@ -27,6 +27,13 @@ def ellipse_polygon(n: int, seed: int) -> np.ndarray:
     # a radial wiggle much smaller than the curvature keeps the points convex
     r = 1.0 + rng.uniform(-1.0, 1.0, n) * 0.1 / (n * n)
     return np.c_[2.0 * r * np.cos(ang), r * np.sin(ang)]
+
+
+def circle_polygon(n: int, seed: int) -> np.ndarray:
+    """Harder family: random points on a circle have many stable orientations."""
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0.0, 2 * math.pi, n))
+    return np.c_[np.cos(ang), np.sin(ang)]
 
 
 def main() -> None:
@@ -65,6 +72,17 @@ def main() -> None:
         if n in goals:
             ok = "ok" if med < goals[n] else "MISSED"
             print(f"goal n={n}: < {goals[n] * 1e3:.0f} ms -> {med * 1e3:.1f} ms {ok}")
+    print("\nharder family (points on a circle: many stable orientations, long plans)")
+    print(f"{'n':>7} {'stable':>7} {'steps':>5} {'plan ms (median)':>17}")
+    for n in (10, 100, 1000):
+        times = []
+        for run in range(args.runs):
+            part = circle_polygon(n, seed=run)
+            t0 = time.perf_counter()
+            plan = plan_squeeze(part)
+            times.append(time.perf_counter() - t0)
+        stable = len(squeeze_function(part).breakpoints)
+        print(f"{n:>7} {stable:>7} {len(plan.steps):>5} {statistics.median(times) * 1e3:>17.1f}")
 
 
 if __name__ == "__main__":
