@@ -1,0 +1,133 @@
+"""The preimage planner: the chamfered hole, region goals with sensing, failure reasons."""
+
+import math
+
+import pytest
+from mplan.compiler.solvers.backprojection import strong_backprojection
+from mplan.compiler.solvers.forward import stick_set
+from mplan.compiler.solvers.preimage import MoveStep, NoPlan, ReachPlan, plan_reach
+from mplan.runtime.world import World
+from shapely.geometry import LineString, Point, box
+
+DEG = math.pi / 180
+DIRS = [2 * math.pi * k / 24 for k in range(24)]
+CHAMFER = (
+    ("left", ((0, 0), (44, 0), (44, 20), (40, 30), (0, 30))),
+    ("right", ((56, 0), (100, 0), (100, 30), (60, 30), (56, 20))),
+    ("floor", ((44, 0), (56, 0), (56, 5), (44, 5))),
+)
+GOAL = LineString([(44, 5), (56, 5)])
+START = box(30, 42, 70, 50)
+
+
+def chamfer(mu=0.1, theta=8 * DEG, eps=0.5):
+    return World((0, 0, 100, 80), CHAMFER, mu, theta, eps)
+
+
+def test_one_step_fails_for_the_wide_start_box():
+    w = chamfer()
+    with pytest.raises(NoPlan) as exc:
+        plan_reach(w, START, GOAL, directions_rad=DIRS, max_steps=1)
+    assert "stick" in str(exc.value)
+    # straight down: the block tops hold the robot
+    T = stick_set(w, START, 270 * DEG)
+    assert not T.difference(GOAL.buffer(1e-6)).is_empty
+    assert not strong_backprojection(w, GOAL, 270 * DEG).contains(START)
+
+
+def test_two_step_plan_for_the_chamfered_hole():
+    w = chamfer()
+    plan = plan_reach(w, START, GOAL, directions_rad=DIRS, max_steps=3)
+    assert isinstance(plan, ReachPlan) and len(plan.steps) == 2
+    first, last = plan.steps
+    assert all(isinstance(s, MoveStep) for s in plan.steps)
+    assert first.termination == last.termination == "stick"
+    # first to a side wall of the bounds, then a slant down into the hole
+    assert math.cos(first.direction_rad) == pytest.approx(1.0, abs=1e-9) or \
+        math.cos(first.direction_rad) == pytest.approx(-1.0, abs=1e-9)
+    assert 0 < abs(math.cos(last.direction_rad)) < 0.9 and math.sin(last.direction_rad) < 0
+    assert first.terminal_set.equals(last.start_set)
+    assert GOAL.buffer(1e-6).covers(last.terminal_set)
+    assert first.preimage.buffer(1e-6).covers(first.start_set)
+    assert last.preimage.buffer(1e-6).covers(last.start_set)
+    assert last.subgoal.equals(GOAL)
+    assert first.reachable.buffer(1e-6).covers(START)
+
+
+def test_the_hand_plan_left_then_300_is_sound():
+    w = chamfer()
+    T = stick_set(w, START, math.pi)
+    assert LineString([(0, 30), (0, 80)]).buffer(1e-6).covers(T)
+    T2 = stick_set(w, T, 300 * DEG)
+    assert GOAL.buffer(1e-6).covers(T2)
+    assert strong_backprojection(w, GOAL, 300 * DEG).contains(T)
+
+
+def test_high_friction_slanted_slide_sticks():
+    w = chamfer(mu=0.5)
+    # 300 deg is 30 deg off the block top's normal: inside theta + alpha = 34.6 deg, it sticks
+    assert not GOAL.buffer(1e-6).covers(stick_set(w, LineString([(0, 30), (0, 80)]), 300 * DEG))
+    try:
+        plan = plan_reach(w, START, GOAL, directions_rad=DIRS, max_steps=3)
+    except NoPlan as e:
+        assert "stick" in str(e)
+        return
+    last = plan.steps[-1]
+    # a direction at least 34.6 deg away from straight down, i.e. shallower than 300 / 240
+    assert abs(math.cos(last.direction_rad)) > math.sin(34.6 * DEG)
+    assert GOAL.buffer(1e-6).covers(last.terminal_set)
+
+
+def test_region_goal_with_sense_termination():
+    w = World((0, 0, 100, 100), (), 0.3, 5 * DEG, 0.5)
+    goal = box(30, 20, 70, 40)
+    plan = plan_reach(w, box(45, 70, 55, 80), goal, directions_rad=DIRS, max_steps=2)
+    assert len(plan.steps) == 1
+    step = plan.steps[0]
+    assert step.termination == "sense"
+    assert step.direction_rad % (2 * math.pi) == pytest.approx(270 * DEG)
+    assert goal.buffer(1e-6).covers(step.terminal_set)
+    trig = goal.buffer(-2 * w.sensing_error)
+    assert strong_backprojection(w, trig, step.direction_rad).contains(step.start_set)
+
+
+def test_region_goal_smaller_than_two_epsilon_gives_the_epsilon_reason():
+    w = World((0, 0, 100, 100), (), 0.3, 5 * DEG, 0.5)
+    goal = box(49.6, 40, 50.4, 40.8)  # 0.8 wide < 2 eps = 1.0
+    with pytest.raises(NoPlan) as exc:
+        plan_reach(w, box(49, 70, 51, 72), goal, directions_rad=DIRS, max_steps=2,
+                   termination="sense")
+    assert "epsilon" in str(exc.value)
+    with pytest.raises(NoPlan) as exc:
+        plan_reach(w, box(49, 70, 51, 72), goal, directions_rad=DIRS, max_steps=2)
+    assert "epsilon" in str(exc.value)
+
+
+def test_everything_sticks_gives_a_reason_not_a_traceback():
+    w = chamfer(mu=2.0, theta=60 * DEG)
+    with pytest.raises(NoPlan) as exc:
+        plan_reach(w, START, GOAL, directions_rad=DIRS, max_steps=2)
+    msg = str(exc.value)
+    assert "stick" in msg and "obstacle" in msg or "bounds" in msg
+
+
+def test_message_names_the_block_top():
+    # only straight down is a candidate: the wide box sticks on the blocks' tops
+    w = chamfer()
+    with pytest.raises(NoPlan) as exc:
+        plan_reach(w, START, GOAL, directions_rad=[270 * DEG], max_steps=1)
+    msg = str(exc.value)
+    assert "top of obstacle 'left'" in msg or "top of obstacle 'right'" in msg
+    assert "every candidate direction" in msg
+
+
+def test_start_inside_sb_needs_one_step():
+    w = chamfer()
+    plan = plan_reach(w, box(48, 30, 52, 40), GOAL, directions_rad=DIRS, max_steps=3)
+    assert len(plan.steps) == 1 and plan.steps[0].termination == "stick"
+    assert Point(50, 35).within(plan.steps[0].preimage.buffer(1e-6))
+
+
+def test_bad_termination_argument():
+    with pytest.raises(ValueError):
+        plan_reach(chamfer(), START, GOAL, directions_rad=DIRS, max_steps=1, termination="x")
