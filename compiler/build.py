@@ -235,9 +235,10 @@ _FAST_TOKEN = re.compile(
     r"([ \t\f\r\n]*)(#[^\n]*|[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
     r"|[A-Za-z_][A-Za-z0-9_]*|[(){},])")
 #: The whole file as a sequence of tokens, white space and comments.
-_FAST_FILE = re.compile(
-    r"(?:[ \t\f\r\n]+|#[^\n]*|[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
-    r"|[A-Za-z_][A-Za-z0-9_]*|[(){},])*")
+_FAST_FILE = re.compile(  # atomic and possessive: a lexer never re-splits a token (and a
+    # backtracking `(a|b)*` over splittable tokens is exponential on a file that fails)
+    r"(?>[ \t\f\r\n]++|#[^\n]*+|[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
+    r"|[A-Za-z_][A-Za-z0-9_]*+|[(){},])*+")
 _WORD_START = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_")
 
 

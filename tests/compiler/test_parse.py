@@ -1,0 +1,206 @@
+"""Syntax errors in words, at the right place; recovery; the fast reader equals the Lark path."""
+
+from __future__ import annotations
+
+import pathlib
+import re
+
+import pytest
+
+from mplan.compiler.build import build, fast_build
+from mplan.compiler.lint import lint_text
+from mplan.compiler.parse import parse_text, parser
+
+EXAMPLES = sorted((pathlib.Path(__file__).parents[2] / "examples").glob("*.plan"))
+
+VALID = """\
+units mm
+
+scene hole {
+    bounds (0, 0) (100, 80)
+    obstacle left polygon (0,0) (44,0) (44,20) (40,30) (0,30)
+    obstacle right box (56, 0) (100, 30)
+    friction 0.1
+    control error 8 deg
+    sensing error 0.5
+}
+
+task insert {
+    scene hole
+    start box (30, 42) (70, 50)
+    goal edge (44, 0) (56, 0)
+    directions 24
+    max steps 3
+    terminate auto
+}
+
+part block {
+    polygon (0, 0) (3, 0) (3, 1) (0, 2)
+}
+
+task orient {
+    squeeze block
+    gripper error 1 deg
+}
+"""
+
+LARK_NAMES = re.compile(r"__ANON|\bRPAR\b|\bLPAR\b|\$END|\bLBRACE\b|\bRBRACE\b|\bCOMMA\b|"
+                        r"\bNUMBER\b|\bNAME\b|ANGLE_UNIT")
+
+
+def codes(text: str):
+    return [(d.code, d.span.line, d.span.column) for d in lint_text(text, "t.plan").diagnostics]
+
+
+def inject(old: str, new: str) -> str:
+    assert old in VALID
+    return VALID.replace(old, new, 1)
+
+
+def test_valid_file_is_clean():
+    assert codes(VALID) == []
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_examples_have_no_errors(path):
+    result = lint_text(path.read_text(), str(path))
+    assert [d for d in result.diagnostics if d.is_error] == []
+
+
+# ---- syntax errors: words, line and column ------------------------------------------------
+
+def position(text: str, needle: str, nth: int = 0) -> tuple[int, int]:
+    """1-based (line, column) of the nth occurrence of needle."""
+    i = -1
+    for _ in range(nth + 1):
+        i = text.index(needle, i + 1)
+    return text.count("\n", 0, i) + 1, i - (text.rfind("\n", 0, i) + 1) + 1
+
+
+@pytest.mark.parametrize("old,new,at,words", [
+    ("(100, 80)", "(100 80)", "80)", "unexpected number 80: expected ','"),
+    ("(100, 80)", "(100, )", ")\n    obstacle", "unexpected ')': expected a number"),
+    ("(100, 80)", "(100, 80", "obstacle", "unexpected 'obstacle': expected ')'"),
+    ("friction 0.1", "friction (", "(\n", "unexpected '(': expected a number or 'angle'"),
+    ("max steps 3", "max 3", "3\n    terminate", "unexpected number 3: expected 'steps'"),
+    ("obstacle left", "obstacle 5", "5 polygon", "unexpected number 5: expected a name"),
+    ("goal edge", "goal line", "line", "unexpected name 'line': expected 'edge' or 'region'"),
+    ("terminate auto", "terminate 3", "3\n}", "unexpected number 3: expected a name"),
+    ("sensing error 0.5", "sensing error 0.5 deg", "deg\n}",
+     "unexpected 'deg': expected 'bounds', 'control', 'friction', 'obstacle', 'sensing' or '}'"),
+])
+def test_syntax_error_in_words(old, new, at, words):
+    text = inject(old, new)
+    result = lint_text(text, "t.plan")
+    syntax = [d for d in result.diagnostics if d.code.startswith("E1")]
+    assert len(syntax) == 1, result.diagnostics
+    d = syntax[0]
+    assert (d.code, d.span.line, d.span.column) == ("E100", *position(text, at))
+    assert d.message == words
+    assert not LARK_NAMES.search(d.message + (d.hint or ""))
+
+
+def test_expected_a_number_or_close_paren():
+    # after `disc (x, y)` the radius is a number; after `polygon (...)` more points or the end
+    d = lint_text("part p { polygon (0, 0) (1, 0) (1, 1) center (0.5 }", "t").diagnostics[0]
+    assert (d.code, d.span.line, d.span.column) == ("E100", 1, 51)
+    assert d.message == "unexpected '}': expected ','"
+    d = lint_text("scene s { bounds (0, 0) (1, 1) obstacle o disc (0.5, 0.5) }", "t").diagnostics[0]
+    assert d.message == "unexpected '}': expected a number"
+
+
+def test_unexpected_end_of_file_hints_missing_brace():
+    d = lint_text("scene s {\n  bounds (0, 0) (10, 10)\n", "t").diagnostics[0]
+    assert (d.code, d.span.line, d.span.column) == ("E100", 2, 25)
+    assert "end of the file" in d.message and "'}'" in d.message
+    assert d.hint == "is a closing '}' missing?"
+    assert not LARK_NAMES.search(d.message)
+
+
+def test_unexpected_character_lists_only_statements_of_the_block():
+    d = lint_text(inject("sensing error 0.5", "sensing error 0.5 @"), "t").diagnostics[0]
+    assert (d.code, d.span.line, d.span.column) == ("E102", 9, 23)
+    assert d.message == "unexpected character '@'"
+    assert d.hint == ("expected 'bounds', 'control', 'friction', 'obstacle', 'sensing' or '}'")
+
+
+@pytest.mark.parametrize("old,new,line,col,hint", [
+    ("friction 0.1", "frction 0.1", 7, 5, "did you mean 'friction'?"),
+    ("obstacle right", "obstcle right", 6, 5, "did you mean 'obstacle'?"),
+    ("squeeze block", "sqeeze block", 26, 5, "did you mean 'squeeze'?"),
+    ("directions 24", "direction 24", 16, 5, "did you mean 'directions'?"),
+    ("scene hole {", "scne hole {", 3, 1, "did you mean 'scene'?"),
+])
+def test_misspelled_keyword_did_you_mean(old, new, line, col, hint):
+    result = lint_text(inject(old, new), "t.plan")
+    e101 = [d for d in result.diagnostics if d.code == "E101"]
+    assert [(d.span.line, d.span.column) for d in e101] == [(line, col)]
+    assert e101[0].hint == hint
+
+
+def test_all_syntax_errors_of_a_file_in_one_run():
+    text = inject("(100, 80)", "(100 80)")
+    text = text.replace("max steps 3", "max stps 3").replace("(3, 1)", "(3 1)")
+    got = [c for c in codes(text) if c[0].startswith("E1")]
+    assert got == [("E100", *position(text, "80)")), ("E101", *position(text, "stps")),
+                   ("E100", *position(text, "1)"))]
+
+
+def test_errors_in_one_statement_do_not_hide_later_statements_of_the_same_block():
+    text = "scene s {\n  frction 0.1\n  bounds (0, 0) (10 10)\n}\n"
+    assert codes(text) == [("E101", 2, 3), ("E100", 3, 21)]
+
+
+def test_a_broken_declaration_is_dropped_but_the_rest_is_checked():
+    text = inject("friction 0.1", "friction (") + "\npart unused { polygon (0,0) (1,0) (0,1) }\n"
+    got = codes(text)
+    # the scene is broken: its task's reference to it is not reported as unknown
+    assert ("E100", 7, 14) in got
+    assert not any(c[0] == "E201" for c in got)
+    assert ("W601", *position(text, "unused")) in got
+
+
+def test_names_may_equal_keywords():
+    text = ("scene scene { bounds (0,0) (10,10) obstacle box box (1,1) (2,2) }\n"
+            "task task { scene scene start point (5,5) goal edge (0,0) (10,0) }\n")
+    assert codes(text) == []
+
+
+def test_comments_and_any_layout():
+    text = "# c\nunits mm # trailing\npart p{polygon(0,0)(1,0)(0,1)}task t{squeeze p}"
+    assert codes(text) == []
+
+
+def test_empty_file_is_valid():
+    assert codes("") == []
+    assert codes("# only a comment\n") == []
+
+
+# ---- the fast reader builds exactly what the Lark path builds ------------------------------
+
+EQUIVALENCE_CASES = [path.read_text() for path in EXAMPLES] + [
+    VALID,
+    "task t { directions 3 deg, 4, 1.5 rad\n directions\n max steps 2.5 terminate deg }",
+    "scene s{bounds(0,0)(1,1)friction angle 3deg friction 1e-3 sensing error -.5}",
+    "part p { polygon (0,0) (1,0) (0,1) polygon (5,5) (6,6) (5,6) center (+1, -2) }",
+    "units m units cm\r\n\ttask x { goal region disc (1, 1) 2 goal region polygon (0,0) (1,0) (0,1)\n"
+    "start point (1,1) start disc (0,0) 1e999 push x squeeze y }",
+    "scene a { obstacle o point (1, 1) }  task b { scene a gripper error 3 }",
+]
+
+
+@pytest.mark.parametrize("text", EQUIVALENCE_CASES)
+def test_fast_reader_equals_lark_path(text):
+    fast = fast_build(text, "t.plan")
+    assert fast is not None
+    assert fast == build(parser().parse(text), "t.plan")
+
+
+@pytest.mark.parametrize("text", [
+    "scene s { bounds (0 0) (1, 1) }", "task t { scene }", "part p { polygon }", "@",
+    "friction angle3 deg", "scene s { friction angle3 deg }", "units", "task t {",
+    "scene s { bounds (0,0) (1,1) } }", "units mm\u00a0", "task t { directions 3, }",
+])
+def test_fast_reader_gives_up_on_anything_else(text):
+    assert fast_build(text, "t.plan") is None
+    tree, _, _ = parse_text(text, "t.plan")  # and the Lark path is the one that judges it
