@@ -1,0 +1,80 @@
+"""Verification of reach plans: exact checks and simulation under the three natures."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from mplan.compiler.solvers.preimage import ReachPlan, plan_reach
+from mplan.compiler.verify.reach import VerificationFailed, sample_points, verify_reach_plan
+from mplan.runtime.world import World
+from shapely.geometry import LineString, Point, box
+
+DEG = math.pi / 180
+DIRS = [2 * math.pi * k / 24 for k in range(24)]
+CHAMFER = (
+    ("left", ((0, 0), (44, 0), (44, 20), (40, 30), (0, 30))),
+    ("right", ((56, 0), (100, 0), (100, 30), (60, 30), (56, 20))),
+    ("floor", ((44, 0), (56, 0), (56, 5), (44, 5))),
+)
+GOAL = LineString([(44, 5), (56, 5)])
+START = box(30, 42, 70, 50)
+
+
+@pytest.fixture(scope="module")
+def chamfer_plan():
+    w = World((0, 0, 100, 80), CHAMFER, 0.1, 8 * DEG, 0.5)
+    return w, plan_reach(w, START, GOAL, directions_rad=DIRS, max_steps=3)
+
+
+def test_chamfered_plan_verifies_with_1000_runs_per_step(chamfer_plan):
+    w, plan = chamfer_plan
+    out = verify_reach_plan(w, START, GOAL, plan, runs_per_step=1000, seed=1)
+    assert isinstance(out, ReachPlan)
+    v = out.verification
+    assert v["exact"]["passed"] == v["exact"]["checks"] > 0
+    assert v["exact"]["tolerance"] > 0
+    sim = v["simulation"]
+    assert sim["runs_per_step"] >= 1000
+    assert set(sim["per_nature"]) == {"random", "extremes", "adversarial"}
+    for step in sim["steps"]:
+        assert sum(n["runs"] for n in step["natures"].values()) >= 1000
+        assert all(n["runs"] == n["successes"] for n in step["natures"].values())
+    assert sim["runs"] == sim["successes"] >= 2000
+    assert v["planner"]["steps"] == 2
+
+
+def test_a_wrong_direction_fails_the_simulation(chamfer_plan):
+    w, plan = chamfer_plan
+    last = plan.steps[-1]
+    # keep the sets (so the exact checks pass) but command straight down: the block tops stick
+    bad = replace(plan, steps=(plan.steps[0], replace(last, direction_rad=270 * DEG)))
+    with pytest.raises(VerificationFailed, match="simulation failed at step 2"):
+        verify_reach_plan(w, START, GOAL, bad, runs_per_step=300, seed=0)
+
+
+def test_a_start_outside_the_preimage_fails_the_exact_check(chamfer_plan):
+    w, plan = chamfer_plan
+    first = plan.steps[0]
+    bad = replace(plan, steps=(replace(first, start_set=box(0, 0, 100, 80)), *plan.steps[1:]))
+    with pytest.raises(VerificationFailed, match="exact check failed"):
+        verify_reach_plan(w, box(0, 0, 100, 80), GOAL, bad, runs_per_step=30)
+
+
+def test_sense_plan_verifies():
+    w = World((0, 0, 100, 100), (), 0.3, 5 * DEG, 0.5)
+    goal = box(30, 20, 70, 40)
+    start = box(45, 70, 55, 80)
+    plan = plan_reach(w, start, goal, directions_rad=DIRS, max_steps=2)
+    out = verify_reach_plan(w, start, goal, plan, runs_per_step=1000, seed=3)
+    assert out.verification["simulation"]["successes"] >= 1000
+
+
+def test_sample_points_lie_in_the_geometry():
+    rng = np.random.default_rng(0)
+    g = box(0, 0, 1, 2)
+    pts = sample_points(g, 500, rng)
+    assert pts.shape == (500, 2) and all(g.covers(Point(p)) for p in pts)
+    ln = LineString([(0, 0), (0, 5), (3, 5)])
+    pts = sample_points(ln, 200, rng)
+    assert all(ln.distance(Point(p)) < 1e-9 for p in pts)
