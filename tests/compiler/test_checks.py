@@ -1,0 +1,306 @@
+"""Every check: inject one mistake into a valid file and assert the code, line and column."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mplan.compiler.diagnostics import CODES
+from mplan.compiler.lint import lint_file, lint_text
+
+BASE = """\
+units mm
+
+scene hole {
+    bounds (0, 0) (10, 10)
+    obstacle peg box (4, 0) (6, 2)
+    friction 0.1
+    control error 5 deg
+    sensing error 0.5
+}
+
+task reach {
+    scene hole
+    start point (5, 8)
+    goal edge (4, 2) (6, 2)
+    directions 24
+    max steps 3
+    terminate auto
+}
+
+part block {
+    polygon (0, 0) (3, 0) (3, 1) (0, 2)
+}
+
+task orient {
+    squeeze block
+    gripper error 1 deg
+}
+"""
+
+
+def position(text: str, needle: str, nth: int = 0) -> tuple[int, int]:
+    i = -1
+    for _ in range(nth + 1):
+        i = text.index(needle, i + 1)
+    return text.count("\n", 0, i) + 1, i - (text.rfind("\n", 0, i) + 1) + 1
+
+
+def inject(old: str, new: str, base: str = BASE) -> str:
+    assert old in base, old
+    return base.replace(old, new, 1)
+
+
+def found(text: str):
+    return [(d.code, d.span.line, d.span.column) for d in lint_text(text, "t.plan").diagnostics]
+
+
+def test_base_is_clean():
+    assert found(BASE) == []
+
+
+#: (code, old, new, needle where it is reported, which occurrence of the needle)
+CASES = [
+    # names and references
+    ("E200", "part block", "part hole", "hole {", 1),
+    ("E201", "scene hole\n", "scene hle\n", "hle", 0),
+    ("E201", "scene hole\n", "scene block\n", "block\n", 0),
+    ("E202", "squeeze block", "squeeze blok", "blok", 0),
+    ("E202", "squeeze block", "push hole", "hole\n    gripper", 0),
+    ("E203", "terminate auto", "terminate auto\n    squeeze block", "reach {", 0),
+    ("E204", "    goal edge (4, 2) (6, 2)\n", "", "reach {", 0),
+    ("E204", "    squeeze block\n    gripper error 1 deg\n", "", "orient {", 0),
+    ("E205", "friction 0.1", "friction 0.1\n    friction angle 3 deg", "friction angle", 0),
+    ("E205", "max steps 3", "max steps 3\n    max steps 2", "max steps 2", 0),
+    ("E206", "terminate auto", "terminate sometimes", "sometimes", 0),
+    ("E207", "gripper error 1 deg", "max steps 2", "max steps 2", 0),
+    ("E207", "max steps 3", "gripper error 1 deg", "gripper error 1 deg", 0),
+    ("E208", "    bounds (0, 0) (10, 10)\n", "", "hole {", 0),
+    ("E209", "    polygon (0, 0) (3, 0) (3, 1) (0, 2)\n", "    center (1, 1)\n", "block {", 0),
+    # units and ranges
+    ("E300", "control error 5 deg", "control error 5", "5\n", 0),
+    ("E300", "directions 24", "directions 270 deg, 240", "240", 0),
+    ("E300", "gripper error 1 deg", "gripper error 1", "1\n}", 0),
+    ("E301", "friction 0.1", "friction -0.1", "-0.1", 0),
+    ("E302", "friction 0.1", "friction angle 90 deg", "90 deg", 0),
+    ("E302", "friction 0.1", "friction angle -1 deg", "-1 deg", 0),
+    ("E302", "friction 0.1", "friction angle 1.6 rad", "1.6 rad", 0),
+    ("E303", "control error 5 deg", "control error 90 deg", "90 deg", 0),
+    ("E303", "control error 5 deg", "control error 120 deg", "120 deg", 0),
+    ("E304", "sensing error 0.5", "sensing error -1", "-1", 0),
+    ("E305", "directions 24", "directions 0", "0\n    max", 0),
+    ("E305", "directions 24", "directions -3", "-3", 0),
+    ("E305", "directions 24", "directions 2.5", "2.5", 0),
+    ("E305", "directions 24", "directions", "directions", 0),
+    ("E306", "max steps 3", "max steps 0", "0\n    terminate", 0),
+    ("E306", "max steps 3", "max steps 1.5", "1.5", 0),
+    ("E307", "gripper error 1 deg", "gripper error 100 deg", "100 deg", 0),
+    ("E308", "start point (5, 8)", "start disc (5, 8) 0", "0\n    goal", 0),
+    ("E308", "obstacle peg box (4, 0) (6, 2)", "obstacle peg box (4, 0) (4, 2)", "box", 0),
+    ("E308", "obstacle peg box (4, 0) (6, 2)", "obstacle peg point (5, 1)", "point (5, 1)", 0),
+    ("E309", "units mm", "units furlongs", "furlongs", 0),
+    ("E310", "friction 0.1", "friction 1e999", "1e999", 0),
+    ("E310", "start point (5, 8)", "start point (5, 8e400)", "(5, 8e400)", 0),
+    # polygons
+    ("E400", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (3, 0) (0, 0)", "polygon", 0),
+    ("E401", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (1, 1) (2, 2)", "polygon", 0),
+    ("E402", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (2, 2) (2, 0) (0, 2)",
+     "polygon", 0),
+    ("E402", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (4, 0) (0, 3) (4, 3)",
+     "polygon", 0),
+    ("E402", "obstacle peg box (4, 0) (6, 2)",
+     "obstacle peg polygon (4, 0) (6, 0) (6, 2) (5, 0) (4, 2)", "polygon", 0),
+    ("W403", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (3, 0) (3, 0) (3, 1) (0, 2)",
+     "(3, 0)", 1),
+    # scene geometry
+    ("E410", "obstacle peg box (4, 0) (6, 2)", "obstacle peg box (8, 8) (12, 12)", "obstacle", 0),
+    ("E410", "obstacle peg box (4, 0) (6, 2)", "obstacle peg disc (5, 1) 2", "obstacle", 0),
+    ("E414", "obstacle peg box (4, 0) (6, 2)", "obstacle all box (0, 0) (10, 10)", "hole {", 0),
+    ("E414", "obstacle peg box (4, 0) (6, 2)",
+     "obstacle a box (0, 0) (5, 10)\n    obstacle b box (5, 0) (10, 10)", "hole {", 0),
+    # task geometry
+    ("E411", "start point (5, 8)", "start point (-5, 3)", "point (-5, 3)", 0),
+    ("E411", "start point (5, 8)", "start point (5, 1)", "point (5, 1)", 0),
+    ("E411", "start point (5, 8)", "start box (3, 1) (7, 4)", "box (3, 1)", 0),
+    ("E411", "start point (5, 8)", "start disc (9, 5) 2", "disc", 0),
+    ("E412", "goal edge (4, 2) (6, 2)", "goal edge (1, 5) (2, 5)", "goal", 0),
+    ("E412", "goal edge (4, 2) (6, 2)", "goal edge (3, 2) (6, 2)", "goal", 0),
+    ("E412", "goal edge (4, 2) (6, 2)", "goal edge (5, 5) (5, 5)", "goal", 0),
+    ("E413", "goal edge (4, 2) (6, 2)", "goal region disc (50, 50) 1", "goal", 0),
+    ("E413", "goal edge (4, 2) (6, 2)", "goal region box (3, 1) (7, 4)", "goal", 0),
+    # parts
+    ("W500", "polygon (0, 0) (3, 0) (3, 1) (0, 2)",
+     "polygon (0, 0) (2, 0) (2, 1) (1, 1) (1, 2) (0, 2)", "polygon", 0),
+    ("W501", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (1, 0) (1, 1) (0, 1)",
+     "polygon", 0),
+    ("W501", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (3, 1) (2, 4) (-1, 3)",
+     "polygon", 0),
+    ("W501", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (4, 0) (4, 1) (0, 1)",
+     "polygon", 0),
+    ("E502", "polygon (0, 0) (3, 0) (3, 1) (0, 2)",
+     "polygon (0, 0) (3, 0) (3, 1) (0, 2)\n    center (5, 5)", "(5, 5)", 0),
+    ("E502", "polygon (0, 0) (3, 0) (3, 1) (0, 2)",
+     "polygon (0,0) (40,0) (40,10) (10,10) (10,30) (0,30)\n    center (20, 20)", "(20, 20)", 0),
+    # use
+    ("W600", "part block", "scene spare { bounds (0, 0) (1, 1) }\npart block", "spare", 0),
+    ("W601", "part block", "part spare { polygon (0,0) (1,0) (0,1) }\npart block", "spare", 0),
+]
+
+
+@pytest.mark.parametrize("code,old,new,needle,nth", CASES,
+                         ids=[f"{c[0]}-{i}" for i, c in enumerate(CASES)])
+def test_injected_mistake_is_reported_where_it_is(code, old, new, needle, nth):
+    text = inject(old, new)
+    assert (code, *position(text, needle, nth)) in found(text)
+
+
+def test_severities():
+    assert CODES["W403"].severity.value == "warning"
+    assert CODES["E410"].severity.value == "error"
+
+
+# ---- hints ---------------------------------------------------------------------------------
+
+def _one(text: str, code: str):
+    ds = [d for d in lint_text(text, "t.plan").diagnostics if d.code == code]
+    assert len(ds) == 1, lint_text(text, "t.plan").diagnostics
+    return ds[0]
+
+
+def test_unknown_scene_and_part_did_you_mean():
+    assert _one(inject("scene hole\n", "scene hle\n"), "E201").hint == "did you mean 'hole'?"
+    assert _one(inject("squeeze block", "squeeze blok"), "E202").hint == "did you mean 'block'?"
+    assert _one(inject("scene hole\n", "scene block\n"), "E201").hint == \
+        "'block' is a part, not a scene"
+
+
+def test_unknown_units_and_termination_did_you_mean():
+    assert _one(inject("units mm", "units cmm"), "E309").hint == "did you mean 'mm'?"
+    assert _one(inject("units mm", "units furlongs"), "E309").hint.startswith("one of: ")
+    assert _one(inject("terminate auto", "terminate stik"), "E206").hint == "did you mean 'stick'?"
+
+
+def test_goal_edge_hint_names_the_nearest_edge():
+    d = _one(inject("goal edge (4, 2) (6, 2)", "goal edge (4.5, 2.5) (5.5, 2.5)"), "E412")
+    assert d.hint in ("the nearest boundary edge is (6, 2) - (4, 2) of obstacle 'peg'",
+                      "the nearest boundary edge is (4, 2) - (6, 2) of obstacle 'peg'")
+
+
+def test_all_diagnostics_of_a_file_in_one_run():
+    text = BASE.replace("friction 0.1", "friction -0.1").replace("max steps 3", "max steps 0")
+    text = text.replace("control error 5 deg", "control error 5")
+    text = text.replace("(3, 1) (0, 2)", "(3, 1) (3, 1) (0, 2)")
+    assert [c[0] for c in found(text)] == ["E301", "E300", "E306", "W403"]
+
+
+# ---- the geometric checks' logic: what must NOT be reported --------------------------------
+
+@pytest.mark.parametrize("old,new", [
+    # obstacles touching the bounds from inside, along an edge or at a corner
+    ("obstacle peg box (4, 0) (6, 2)", "obstacle peg box (0, 0) (10, 2)"),
+    ("obstacle peg box (4, 0) (6, 2)", "obstacle peg polygon (8, 8) (10, 8) (10, 10)"),
+    # a disc obstacle tangent to the bounds is inside them
+    ("obstacle peg box (4, 0) (6, 2)", "obstacle peg disc (5, 2) 2"),
+    # a goal edge on the bounds box, whole or part
+    ("goal edge (4, 2) (6, 2)", "goal edge (0, 10) (10, 10)"),
+    ("goal edge (4, 2) (6, 2)", "goal edge (10, 3) (10, 7)"),
+    ("goal edge (4, 2) (6, 2)", "goal edge (6, 2) (4, 2)"),
+    # a goal edge along the side of an obstacle, and round a corner of free space
+    ("goal edge (4, 2) (6, 2)", "goal edge (6, 0) (6, 2)"),
+    # start touching an obstacle or the bounds is in the (closed) free space
+    ("start point (5, 8)", "start point (5, 2)"),
+    ("start point (5, 8)", "start point (0, 0)"),
+    ("start point (5, 8)", "start box (4, 2) (6, 4)"),
+    ("start point (5, 8)", "start box (0, 8) (10, 10)"),
+    ("start point (5, 8)", "start polygon (1, 3) (3, 3) (2, 5)"),
+    ("start point (5, 8)", "start disc (5, 6) 4"),
+    # goal regions inside the free space, touching its boundary
+    ("goal edge (4, 2) (6, 2)", "goal region box (4, 2) (6, 3)"),
+    ("goal edge (4, 2) (6, 2)", "goal region disc (8, 2) 2"),
+    # obstacles that overlap each other are fine (free space is the bounds minus their union)
+    ("obstacle peg box (4, 0) (6, 2)", "obstacle peg box (4, 0) (6, 2)\n"
+     "    obstacle peg2 box (5, 0) (7, 1)"),
+    # angles at the edge of their ranges, in radians
+    ("control error 5 deg", "control error 0 deg"),
+    ("friction 0.1", "friction angle 1.5 rad"),
+    ("friction 0.1", "friction 0"),
+    # a closed polygon (last vertex = first) is not a repeated vertex
+    ("polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (3, 0) (3, 1) (0, 2) (0, 0)"),
+    # clockwise winding is as good as anticlockwise
+    ("polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 2) (3, 1) (3, 0) (0, 0)"),
+    # a centre on the part's boundary is inside it (closed)
+    ("polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (3, 0) (3, 1) (0, 2)\n"
+     "    center (1.5, 0)"),
+    ("directions 24", "directions 270 deg, 240 deg, 4.7 rad"),
+])
+def test_no_false_alarm(old, new):
+    text = inject(old, new)
+    if old.startswith("obstacle"):  # the goal edge lies on the old obstacle: move it to the bounds
+        text = text.replace("goal edge (4, 2) (6, 2)", "goal edge (0, 10) (10, 10)")
+    assert found(text) == []
+
+
+def test_goal_edge_on_an_edge_shared_by_two_touching_obstacles_is_not_on_the_boundary():
+    text = inject("obstacle peg box (4, 0) (6, 2)",
+                  "obstacle a box (0, 0) (5, 5)\n    obstacle b box (5, 0) (10, 5)")
+    text = text.replace("goal edge (4, 2) (6, 2)", "goal edge (5, 0) (5, 5)")
+    assert ("E412", *position(text, "goal")) in found(text)
+    # ...while the tops of the two boxes, together, are
+    assert found(text.replace("goal edge (5, 0) (5, 5)", "goal edge (0, 5) (10, 5)")) == []
+
+
+def test_goal_edge_on_a_hole_in_free_space():
+    text = inject("obstacle peg box (4, 0) (6, 2)", "obstacle island box (4, 4) (6, 6)")
+    text = text.replace("goal edge (4, 2) (6, 2)", "goal edge (4, 6) (6, 6)")
+    assert found(text) == []
+
+
+def test_regular_hexagon_with_float_coordinates_is_6_fold_symmetric():
+    pts = " ".join(f"({3 * math.cos(k * math.pi / 3)!r}, {3 * math.sin(k * math.pi / 3)!r})"
+                   for k in range(6))
+    text = inject("polygon (0, 0) (3, 0) (3, 1) (0, 2)", f"polygon {pts}")
+    d = _one(text, "W501")
+    assert (d.span.line, d.span.column) == position(text, "polygon")
+    assert "6-fold" in d.message and "60 deg" in d.message
+
+
+def test_rotated_square_and_collinear_vertices_are_4_fold_symmetric():
+    text = inject("polygon (0, 0) (3, 0) (3, 1) (0, 2)",
+                  "polygon (0, 0) (1, 0) (2, 0) (2, 2) (0, 2)")
+    assert "4-fold" in _one(text, "W501").message
+    c, s = math.cos(0.3), math.sin(0.3)
+    pts = " ".join(f"({x * c - y * s!r}, {x * s + y * c!r})"
+                   for x, y in [(1, 1), (-1, 1), (-1, -1), (1, -1)])
+    assert "4-fold" in _one(inject("polygon (0, 0) (3, 0) (3, 1) (0, 2)", f"polygon {pts}"),
+                            "W501").message
+
+
+def test_non_convex_parts_warn_once():
+    text = inject("polygon (0, 0) (3, 0) (3, 1) (0, 2)",
+                  "polygon (0, 0) (2, 0) (2, 1) (1, 1) (1, 2) (0, 2)")
+    # an L with equal arms has a mirror symmetry, not a rotational one: W500 only
+    assert found(text) == [("W500", *position(text, "polygon"))]
+
+
+def test_e001_invalid_utf8(tmp_path):
+    f = tmp_path / "bad.plan"
+    f.write_bytes(b"units mm\nscene s { bounds (0, 0) (1, 1) \xff }\n")
+    (d,) = lint_file(str(f)).diagnostics
+    assert (d.code, d.span.line, d.span.column) == ("E001", 2, 32)
+    assert "not UTF-8" in d.message
+
+
+def test_e001_nul_byte_and_missing_file(tmp_path):
+    f = tmp_path / "nul.plan"
+    f.write_bytes(b"units mm\n\x00")
+    (d,) = lint_file(str(f)).diagnostics
+    assert (d.code, d.span.line, d.span.column) == ("E001", 2, 1)
+    (d,) = lint_file(str(tmp_path / "missing.plan")).diagnostics
+    assert d.code == "E001"
+
+
+def test_every_code_the_checker_can_emit_is_tested():
+    tested = {c[0] for c in CASES} | {"E001", "E100", "E101", "E102"}  # E1xx: test_parse.py
+    compile_time = {"E700", "E701"}
+    assert set(CODES) - compile_time - tested == set()
