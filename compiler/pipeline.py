@@ -111,8 +111,8 @@ def _compile_orient(plan: PlanFile, task: Task, *, samples: int, seed: int, **_)
             from .solvers import push as push_solver
             center = part.center.xy if part.center else None
             result = push_solver.plan_push(vertices, center=center, gripper_error_rad=gripper_error)
-            verified = push_solver.verify_push_plan(vertices, result, center=center,
-                                                    samples=samples, seed=seed)
+            verified = squeeze_verify.verify_push_plan(vertices, result, center=center,
+                                                       samples=samples, seed=seed)
         else:
             result = squeeze_solver.plan_squeeze(vertices, gripper_error_rad=gripper_error)
             verified = squeeze_verify.verify_squeeze_plan(vertices, result, samples=samples, seed=seed)

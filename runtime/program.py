@@ -26,7 +26,7 @@ class Squeeze:
 
 @dataclass(frozen=True)
 class Push:
-    angle: float  # world frame, radians: the pushing direction
+    angle: float  # world frame, radians: the side the fence comes from (its outward normal)
 
 
 @dataclass(frozen=True)
