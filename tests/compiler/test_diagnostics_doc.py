@@ -1,0 +1,29 @@
+"""docs/diagnostics.md is the generated table of CODES: a new code must be documented."""
+
+from __future__ import annotations
+
+import pathlib
+import subprocess
+import sys
+
+from mplan.compiler.diagnostics import CODES, codes_table
+
+DOC = pathlib.Path(__file__).parents[2] / "docs" / "diagnostics.md"
+
+
+def test_doc_equals_generated_table():
+    assert DOC.read_text(encoding="utf-8") == codes_table(), (
+        "docs/diagnostics.md is stale: run "
+        "`python -m mplan.compiler.diagnostics > docs/diagnostics.md`")
+
+
+def test_module_prints_the_table():
+    out = subprocess.run([sys.executable, "-m", "mplan.compiler.diagnostics"],
+                         capture_output=True, text=True, check=True).stdout
+    assert out == codes_table()
+
+
+def test_every_code_has_a_row():
+    text = DOC.read_text(encoding="utf-8")
+    for code in CODES:
+        assert f"| {code} |" in text
