@@ -105,7 +105,7 @@ class Diagnostic:
         s = self.span
         lines = [f"{s.file}:{s.line}:{s.column}: {self.severity.value}: {self.message} [{self.code}]"]
         if source is not None:
-            text_lines = source.splitlines()
+            text_lines = [t.rstrip("\r") for t in source.split("\n")]  # lines as Lark counts
             if 1 <= s.line <= len(text_lines):
                 text = text_lines[s.line - 1].expandtabs(1)
                 end = s.end_column if s.end_line == s.line else len(text) + 1

@@ -102,6 +102,13 @@ def _filter_expected(expected, block: str | None) -> set[str]:
     return kept or set(expected)
 
 
+def _end_of_text(text: str) -> tuple[int, int]:
+    """(line, column) just after the last line that is not empty. Lines end at '\n' only, as
+    Lark counts them (`str.splitlines` also splits at form feeds and other separators)."""
+    lines = text.rstrip("\n").split("\n")
+    return len(lines), len(lines[-1]) + 1
+
+
 def _span_at(path: str, line: int, column: int, length: int = 1) -> Span:
     return Span(path, line, column, line, column + max(1, length))
 
@@ -114,17 +121,15 @@ def _diagnose(err: UnexpectedInput, path: str, text: str, block: str | None) -> 
                           _span_at(path, err.line, err.column),
                           hint=f"expected {expected_in_words(expected)}")
     if isinstance(err, UnexpectedEOF):
-        lines = text.splitlines() or [""]
-        line = len(lines)
+        line, column = _end_of_text(text)
         return Diagnostic("E100", f"unexpected end of the file: expected {expected_in_words(err.expected)}",
-                          _span_at(path, line, len(lines[-1]) + 1),
+                          _span_at(path, line, column),
                           hint="is a closing '}' missing?" if "RBRACE" in err.expected else None)
     assert isinstance(err, UnexpectedToken)
     tok = err.token
     expected = _filter_expected(_accepted(err, err.expected), block)
     if tok.type == "$END":
-        lines = text.splitlines() or [""]
-        span = _span_at(path, len(lines), len(lines[-1]) + 1)
+        span = _span_at(path, *_end_of_text(text))
     else:
         span = Span(path, tok.line, tok.column, tok.end_line or tok.line,
                     tok.end_column or tok.column + len(tok.value))
