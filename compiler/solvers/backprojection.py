@@ -214,33 +214,55 @@ def _edge_arrays(world: World):
     return A, B, N
 
 
-def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, tmin: float):
-    """First edge hit (t > tmin) of each ray: (t, edge index, edge parameter s)."""
+def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, tmin: float,
+          length: float):
+    """First edge hit (tmin < t <= length) of each ray: (t, edge index, edge parameter s).
+
+    Candidate (ray, edge) pairs come from an STRtree query of the ray segments; the hit
+    parameters are then solved exactly in numpy."""
     k = len(origins)
     out_t = np.full(k, np.inf)
     out_j = np.full(k, -1, dtype=np.int64)
     out_s = np.zeros(k)
     if k == 0 or len(A) == 0:
         return out_t, out_j, out_s
-    D = B - A
-    chunk = max(1, 4_000_000 // len(A))
-    for i in range(0, k, chunk):
-        O = origins[i:i + chunk, None, :]
-        W = dirs[i:i + chunk, None, :]
-        den = W[..., 0] * D[None, :, 1] - W[..., 1] * D[None, :, 0]
-        AOx = A[None, :, 0] - O[..., 0]
-        AOy = A[None, :, 1] - O[..., 1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (AOx * D[None, :, 1] - AOy * D[None, :, 0]) / den
-            s = (AOx * W[..., 1] - AOy * W[..., 0]) / den
-        ok = (np.abs(den) > 1e-14) & (s >= -1e-12) & (s <= 1 + 1e-12) & (t > tmin)
-        t = np.where(ok, t, np.inf)
-        j = np.argmin(t, axis=1)
-        rows = np.arange(len(j))
-        out_t[i:i + chunk] = t[rows, j]
-        out_j[i:i + chunk] = j
-        out_s[i:i + chunk] = s[rows, j]
+    tree = _edge_tree(A, B)
+    rays = shapely.linestrings(np.stack([origins, origins + dirs * length], axis=1))
+    ri, ej = tree.query(rays, predicate="intersects")
+    if len(ri) == 0:
+        return out_t, out_j, out_s
+    O, W = origins[ri], dirs[ri]
+    Aj, D = A[ej], B[ej] - A[ej]
+    den = W[:, 0] * D[:, 1] - W[:, 1] * D[:, 0]
+    AOx, AOy = Aj[:, 0] - O[:, 0], Aj[:, 1] - O[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (AOx * D[:, 1] - AOy * D[:, 0]) / den
+        s = (AOx * W[:, 1] - AOy * W[:, 0]) / den
+    ok = (np.abs(den) > 1e-14) & (s >= -1e-12) & (s <= 1 + 1e-12) & (t > tmin)
+    t = np.where(ok, t, np.inf)
+    order = np.lexsort((t, ri))
+    ri_s = ri[order]
+    firsts = order[np.r_[True, ri_s[1:] != ri_s[:-1]]]
+    rr = ri[firsts]
+    out_t[rr] = t[firsts]
+    out_j[rr] = ej[firsts]
+    out_s[rr] = s[firsts]
+    out_j[~np.isfinite(out_t)] = -1
     return out_t, out_j, out_s
+
+
+_TREE_CACHE: dict = {}
+
+
+def _edge_tree(A: np.ndarray, B: np.ndarray):
+    key = (A.tobytes(), B.tobytes())
+    tree = _TREE_CACHE.get(key)
+    if tree is None:
+        if len(_TREE_CACHE) > 32:
+            _TREE_CACHE.clear()
+        tree = shapely.STRtree(shapely.linestrings(np.stack([A, B], axis=1)))
+        _TREE_CACHE[key] = tree
+    return tree
 
 
 def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry | None = None,
@@ -300,7 +322,7 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
         n_rays += len(origins)
         if n_rays > MAX_RAYS:
             raise RuntimeError(f"backprojection arrangement exceeded {MAX_RAYS} rays")
-        t, j, s = _cast(origins, rdirs, A, B, tol)
+        t, j, s = _cast(origins, rdirs, A, B, tol, 2.0 * world.size)
         t = np.where(np.isfinite(t), t, 2.0 * world.size)
         ends = origins + rdirs * t[:, None]
         mids = origins + rdirs * (0.5 * t)[:, None]
@@ -442,22 +464,27 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
 
     # pieces
     pieces: list[tuple[int, LineString]] = []
-    piece_param = np.zeros(npc)
-    for k, occ in enumerate(boundary_occ):
+    TA = np.array([e.a for e in edges], dtype=float).reshape(-1, 2)
+    TT = np.array([e.tangent for e in edges], dtype=float).reshape(-1, 2)
+    pa, pb = p0[boundary_occ], p1[boundary_occ]
+    ta = np.einsum("ij,ij->i", pa - TA[piece_edge], TT[piece_edge])
+    tb = np.einsum("ij,ij->i", pb - TA[piece_edge], TT[piece_edge])
+    flip = ta > tb
+    pa2 = np.where(flip[:, None], pb, pa)
+    pb2 = np.where(flip[:, None], pa, pb)
+    piece_param = 0.5 * (ta + tb)
+    piece_lines = shapely.linestrings(np.stack([pa2, pb2], axis=1)) if npc else []
+    pm = 0.5 * (pa2 + pb2)
+    breaks = [mech.can_break_contact(e, u, theta) for e in edges]
+    for k in range(npc):
         jj = int(piece_edge[k])
-        e = edges[jj]
-        a_, b_ = p0[occ], p1[occ]
-        ta = (a_[0] - e.a[0]) * e.tangent[0] + (a_[1] - e.a[1]) * e.tangent[1]
-        tb = (b_[0] - e.a[0]) * e.tangent[0] + (b_[1] - e.a[1]) * e.tangent[1]
-        if ta > tb:
-            a_, b_, ta, tb = b_, a_, tb, ta
-        pieces.append((jj, LineString([tuple(a_), tuple(b_)])))
-        piece_param[k] = 0.5 * (ta + tb)
+        occ = boundary_occ[k]
+        pieces.append((jj, piece_lines[k]))
         cell = nf + k
         f = int(seg_face[occ])
         if exits[occ]:
             succ[f].append(cell)
-        if mech.can_break_contact(e, u, theta):
+        if breaks[jj]:
             succ[cell].append(f)
 
     vstart = {}  # edge -> vertex at its a end
@@ -535,7 +562,6 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     gl_buf = goal_lines_geom.buffer(10 * tol) if not goal_lines_geom.is_empty else EMPTY
     gp_buf = goal_poly_geom.buffer(10 * tol) if not goal_poly_geom.is_empty else EMPTY
     if npc:
-        pm = np.array([pc.interpolate(0.5, normalized=True).coords[0] for _, pc in pieces])
         if not gl_buf.is_empty:
             goal_mask[nf:nf + npc] |= shapely.intersects_xy(gl_buf, pm[:, 0], pm[:, 1])
         if not gp_buf.is_empty:
