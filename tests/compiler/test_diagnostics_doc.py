@@ -27,3 +27,27 @@ def test_every_code_has_a_row():
     text = DOC.read_text(encoding="utf-8")
     for code in CODES:
         assert f"| {code} |" in text
+
+
+LANGUAGE = pathlib.Path(__file__).parents[2] / "docs" / "language.md"
+
+
+def test_language_reference_examples_have_no_errors():
+    import re
+
+    from mplan.compiler.lint import lint_text
+
+    blocks = re.findall(r"```plan\n(.*?)```", LANGUAGE.read_text(encoding="utf-8"), re.S)
+    assert len(blocks) >= 5
+    for block in blocks:
+        errors = [d for d in lint_text(block, "doc.plan").diagnostics if d.is_error]
+        assert errors == [], (block, errors)
+
+
+def test_language_reference_mentions_every_statement():
+    text = LANGUAGE.read_text(encoding="utf-8")
+    for word in ["units", "bounds", "obstacle", "friction angle", "control error",
+                 "sensing error", "start", "goal edge", "goal region", "directions",
+                 "max steps", "terminate", "squeeze", "push", "gripper error", "polygon",
+                 "center", "box", "disc", "point"]:
+        assert f"`{word}" in text, word
