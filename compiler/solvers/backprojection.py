@@ -33,20 +33,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
+from mplan.runtime import mechanics as mech
+from mplan.runtime.world import World
 from shapely.geometry import (
     GeometryCollection,
     LinearRing,
     LineString,
-    MultiLineString,
     MultiPoint,
-    MultiPolygon,
     Point,
     Polygon,
 )
 from shapely.geometry.base import BaseGeometry
-
-from mplan.runtime import mechanics as mech
-from mplan.runtime.world import World
 
 #: Safety cap on the number of cast rays (reflections included).
 MAX_RAYS = 400_000
@@ -231,10 +228,10 @@ def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, t
     ri, ej = tree.query(rays, predicate="intersects")
     if len(ri) == 0:
         return out_t, out_j, out_s
-    O, W = origins[ri], dirs[ri]
+    Org, W = origins[ri], dirs[ri]
     Aj, D = A[ej], B[ej] - A[ej]
     den = W[:, 0] * D[:, 1] - W[:, 1] * D[:, 0]
-    AOx, AOy = Aj[:, 0] - O[:, 0], Aj[:, 1] - O[:, 1]
+    AOx, AOy = Aj[:, 0] - Org[:, 0], Aj[:, 1] - Org[:, 1]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (AOx * D[:, 1] - AOy * D[:, 0]) / den
         s = (AOx * W[:, 1] - AOy * W[:, 0]) / den

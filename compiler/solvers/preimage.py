@@ -8,9 +8,10 @@ sequence is closed by a final step that is sound for the goal:
 
 * `stick`: every point where the robot can stick (forward projection of the start set) lies in
   the goal, and the start set lies in SB(goal, u);
-* `sense`: (region goals) the start set lies in SB(G', u) with G' the goal shrunk by 2 epsilon:
-  reaching G' guarantees a sensed disc inside the goal, so the I-state (forward projection
-  intersected with the sensing discs) is inside the goal and the command stops there.
+* `sense`: (region goals) the start set lies in SB(G', u) with G' the trigger set: goal points
+  x whose 2-epsilon disc meets the forward projection FP only inside the goal (this contains
+  the goal shrunk by 2 epsilon). Reaching G' guarantees that the I-state FP n B(y, epsilon),
+  for any sensed y, is inside the goal, so the command stops there, inside the goal.
 
 BFS gives the fewest motion commands within `max_steps`.
 """
@@ -22,15 +23,15 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import shapely
-from shapely.geometry import GeometryCollection, Point
-from shapely.geometry.base import BaseGeometry
-
 from mplan.runtime.world import World
+from shapely.geometry import Point
+from shapely.geometry.base import BaseGeometry
 
 from .backprojection import EMPTY, grid_size, split_geometry, strong_backprojection
 from .forward import forward_projection
 
-__all__ = ["MoveStep", "NoPlan", "ReachPlan", "plan_reach", "describe_edge", "TERMINATIONS"]
+__all__ = ["MoveStep", "NoPlan", "ReachPlan", "plan_reach", "describe_edge", "sense_trigger",
+           "TERMINATIONS"]
 
 TERMINATIONS = ("auto", "stick", "sense")
 
@@ -113,6 +114,24 @@ def _key(world: World, geom: BaseGeometry) -> bytes:
 # --------------------------------------------------------------------------------------------
 
 
+def sense_trigger(world: World, region_goal: BaseGeometry, reachable: BaseGeometry):
+    """Where the sense termination is guaranteed to fire: goal points x with B(x, 2 eps) n FP
+    inside the goal. Any sensed y (|y - x| <= eps) then gives an I-state FP n B(y, eps) inside
+    the goal. Contains the goal shrunk by 2 eps; larger next to obstacles, which the forward
+    projection already excludes."""
+    if region_goal.is_empty:
+        return EMPTY
+    eps = world.sensing_error
+    outside = reachable.difference(region_goal) if not reachable.is_empty else EMPTY
+    if outside.is_empty or eps <= 0:
+        trig = region_goal
+    else:
+        trig = region_goal.difference(outside.buffer(2 * eps))
+    polys, _, _ = split_geometry(trig)
+    polys = [p for p in polys if p.area > 1e-12 * max(world.size, 1.0) ** 2]
+    return shapely.union_all(polys) if polys else EMPTY
+
+
 class _Planner:
     def __init__(self, world: World, goal: BaseGeometry, directions, termination: str):
         self.world = world
@@ -124,9 +143,6 @@ class _Planner:
         self.region_goal = shapely.union_all(gpolys) if gpolys else EMPTY
         self.edge_goal = bool(glines or gpts)
         self.goal_buf = goal.buffer(self.tol)
-        eps = world.sensing_error
-        self.trigger = self.region_goal.buffer(-2 * eps) if not self.region_goal.is_empty \
-            else EMPTY
         self._fp: dict = {}
         self._sb: dict = {}
         self.failures: list[tuple[float, str, str]] = []  # (u, kind, detail) at depth 1
@@ -173,11 +189,12 @@ class _Planner:
             else:  # sense
                 if self.region_goal.is_empty:
                     continue
-                if self.trigger.is_empty:
+                trigger = sense_trigger(self.world, self.region_goal, fp.reachable)
+                if trigger.is_empty:
                     if record:
                         self.failures.append((u, "eps", ""))
                     continue
-                sb = self.sb(self.trigger, b"trigger", u)
+                sb = self.sb(trigger, _key(self.world, trigger), u)
                 if not sb.contains(S, self.tol):
                     if record:
                         self.failures.append((u, "sense", "start set not in SB(goal shrunk by 2 eps)"))
@@ -258,8 +275,9 @@ def _reason(pl: _Planner, max_steps: int, ndirs: int) -> str:
     parts = []
     if eps_fail:
         parts.append(f"the goal region is too small to be recognised with sensing error "
-                     f"epsilon = {world.sensing_error:g}: shrunk by 2 epsilon it is empty, so "
-                     f"a sense termination can never trigger")
+                     f"epsilon = {world.sensing_error:g}: no point of it is 2 epsilon away from "
+                     f"the reachable points outside it (the goal shrunk by 2 epsilon is empty), "
+                     f"so a sense termination can never trigger")
     stick = [x for x in f if x[1] == "stick"]
     if stick:
         counts = Counter()
@@ -281,4 +299,3 @@ def _reason(pl: _Planner, max_steps: int, ndirs: int) -> str:
     return head + ": " + "; ".join(parts)
 
 
-_ = GeometryCollection  # re-exported type used in annotations by callers

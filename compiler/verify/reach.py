@@ -9,8 +9,9 @@ tol = max(1e3 x snap grid, 10 x world.tolerance) (the arrangement's snap roundin
 "extremes" and "adversarial", at least one each) from random points of the step's start set,
 with the simulator of `mplan.runtime.compliant`. A `stick` run succeeds when it ends inside the
 subgoal (stuck, or still sliding to and fro on a sticking edge of the subgoal at the time limit,
-which nature can keep up forever; counted apart as `ended_stuck`); a `sense` run when it touches the trigger set (goal shrunk by 2 epsilon),
-which is where the I-state termination fires, and stops inside the goal.
+which nature can keep up forever; counted apart as `ended_stuck`); a `sense` run when it touches the trigger set (goal points whose 2-epsilon disc meets the
+forward projection only inside the goal; `preimage.sense_trigger`), which is where the I-state
+termination fires, and stops inside the goal.
 
 A plan that fails any check raises `VerificationFailed`; otherwise the plan is returned with
 `verification` filled in.
@@ -23,13 +24,12 @@ from dataclasses import replace
 
 import numpy as np
 import shapely
-from shapely.geometry.base import BaseGeometry
-
 from mplan.runtime import compliant
 from mplan.runtime.world import World
+from shapely.geometry.base import BaseGeometry
 
 from ..solvers.backprojection import grid_size, split_geometry
-from ..solvers.preimage import ReachPlan
+from ..solvers.preimage import ReachPlan, sense_trigger
 
 __all__ = ["VerificationFailed", "verify_reach_plan", "sample_points"]
 
@@ -111,7 +111,6 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
     rng = np.random.default_rng(seed)
     per = max(1, math.ceil(max(runs_per_step, 1) / len(NATURES)))
     sim_tol = max(1e-6 * world.size, 100 * world.tolerance)
-    eps = world.sensing_error
     sim_steps = []
     totals = {n: {"runs": 0, "successes": 0} for n in NATURES}
     for i, s in enumerate(steps):
@@ -119,7 +118,9 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
                     "termination": s.termination, "natures": {}}
         if s.termination == "sense":
             polys, _, _ = split_geometry(s.subgoal)
-            trigger = shapely.union_all(polys).buffer(-2 * eps)
+            trigger = sense_trigger(world, shapely.union_all(polys), s.reachable)
+            if trigger.is_empty:
+                raise VerificationFailed(f"step {i + 1}: the sense trigger set is empty")
             target = s.subgoal.buffer(sim_tol)
         else:
             trigger = None
