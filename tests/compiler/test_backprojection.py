@@ -168,3 +168,36 @@ def test_empty_when_goal_unreachable():
     w = World((0, 0, 10, 10), (), 0.0, 5 * DEG, 0.0)
     sb = strong_backprojection(w, LineString([(0, 10), (10, 10)]), DOWN)  # the ceiling
     assert sb.region.is_empty
+
+
+CLUTTER = (
+    ("a", ((20, 40), (35, 42), (26, 55))),
+    ("b", ((55, 30), (70, 28), (62, 44))),
+    ("c", ((40, 60), (52, 58), (47, 70))),
+    ("d", ((70, 62), (85, 66), (76, 75))),
+    ("e", ((10, 70), (22, 68), (15, 82))),
+    ("f", ((38, 15), (48, 18), (41, 26))),
+)
+
+
+@pytest.mark.parametrize("direction_deg,mu", [(270, 0.0), (280, 0.1), (260, 0.3)])
+def test_brute_force_in_a_cluttered_scene(direction_deg, mu):
+    """Several obstacles: shadows, bending around vertices and wall reflections."""
+    w = World((0, 0, 100, 100), CLUTTER, mu, 6 * DEG, 0.0)
+    goal = LineString([(25, 0), (70, 0)])
+    u = direction_deg * DEG
+    sb = strong_backprojection(w, goal, u)
+    rng = np.random.default_rng(direction_deg)
+    free = w.free_space
+    edge = sb.geometry.boundary.union(free.boundary)
+    ins, outs = [], []
+    for x, y in rng.uniform((0, 0), (100, 100), size=(600, 2)):
+        pt = Point(x, y)
+        if not free.contains(pt) or edge.distance(pt) < 1.0:
+            continue
+        (ins if sb.region.contains(pt) else outs).append((x, y))
+    assert len(ins) >= 5 and len(outs) >= 5
+    for p in ins[:6]:
+        assert not brute_force_can_fail(w, goal, u, p), (p, "in SB")
+    for p in outs[:15]:
+        assert brute_force_can_fail(w, goal, u, p), (p, "not in SB")
