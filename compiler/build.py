@@ -242,12 +242,25 @@ _FAST_FILE = re.compile(  # atomic and possessive: a lexer never re-splits a tok
 _WORD_START = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_")
 
 
+def _new_span(file: str, line: int, column: int, end_line: int, end_column: int) -> Span:
+    """Span(...) without the frozen dataclass's five guarded setattrs (a third of the time of
+    reading a large file goes to making spans); equal, hashable and ordered as Span(...)."""
+    span = _object_new(Span)
+    _object_setattr(span, "__dict__", {"file": file, "line": line, "column": column,
+                                       "end_line": end_line, "end_column": end_column})
+    return span
+
+
+_object_new = object.__new__
+_object_setattr = object.__setattr__
+
+
 class _GiveUp(Exception):
     pass
 
 
 class _FastReader:
-    __slots__ = ("path", "kinds", "texts", "lines", "cols", "i", "n")
+    __slots__ = ("path", "kinds", "texts", "lines", "cols", "ends", "i", "n")
 
     def __init__(self, text: str, path: str):
         self.path = path
@@ -270,13 +283,14 @@ class _FastReader:
         kinds = ["word" if t[0] in _WORD_START else "punct" if t in "(){}," else "num"
                  for t in texts]
         self.kinds, self.texts, self.lines, self.cols = kinds, texts, lines, cols
+        self.ends = [c + len(t) for c, t in zip(cols, texts, strict=True)]
         self.i, self.n = 0, len(kinds)
 
     # -- tokens --
     def _span(self, first: int, last: int) -> Span:
         """The span from token `first` to token `last` (inclusive)."""
-        return Span(self.path, self.lines[first], self.cols[first], self.lines[last],
-                    self.cols[last] + len(self.texts[last]))
+        lines = self.lines
+        return _new_span(self.path, lines[first], self.cols[first], lines[last], self.ends[last])
 
     def _peek(self) -> str | None:
         return self.texts[self.i] if self.i < self.n else None

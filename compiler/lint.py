@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 from dataclasses import dataclass
 
@@ -25,6 +26,18 @@ class LintResult:
 
 
 def lint_text(text: str, path: str) -> LintResult:
+    # The model is a tree of many small frozen objects and no cycles: the cyclic collector
+    # would only walk the growing heap again and again (a quarter of the time on big files).
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _lint_text(text, path)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _lint_text(text: str, path: str) -> LintResult:
     plan = fast_build(text, path)  # clean files, without Lark; None: take the Lark path
     if plan is not None:
         syntax: list[Diagnostic] = []

@@ -3,19 +3,15 @@
 from __future__ import annotations
 
 import math
+from math import isfinite
 
 from ..diagnostics import Diagnostic
 from ..model import (
     Angle,
     BoxShape,
-    Directions,
     DiscShape,
     GoalEdge,
-    GoalRegion,
-    Number,
-    Obstacle,
     PlanFile,
-    Point,
     PointShape,
     PolygonShape,
     Task,
@@ -164,38 +160,60 @@ class Sizes(Rule):
                                  hint="give two opposite corners")
 
 
-def _numbers(value):
-    """(number or None, x, y, span) for every number in a statement's value: Numbers as
-    themselves, points as their coordinates (a Point keeps floats, not Numbers)."""
-    if isinstance(value, Number):
-        yield value, value.value, 0.0, value.span
-    elif isinstance(value, Angle):
-        yield value.number, value.number.value, 0.0, value.number.span
-    elif isinstance(value, Point):
-        yield None, value.x, value.y, value.span
-    elif isinstance(value, PointShape):
-        yield from _numbers(value.point)
-    elif isinstance(value, BoxShape):
-        yield from _numbers(value.low)
-        yield from _numbers(value.high)
-    elif isinstance(value, PolygonShape):
-        for p in value.points:
-            yield from _numbers(p)
-    elif isinstance(value, DiscShape):
-        yield from _numbers(value.center)
-        yield from _numbers(value.radius)
-    elif isinstance(value, Obstacle):
-        yield from _numbers(value.shape)
-    elif isinstance(value, GoalEdge):
-        yield from _numbers(value.a)
-        yield from _numbers(value.b)
-    elif isinstance(value, GoalRegion):
-        yield from _numbers(value.shape)
-    elif isinstance(value, Directions):
-        if value.count is not None:
-            yield from _numbers(value.count)
-        for a in value.angles:
-            yield from _numbers(a)
+def _bad_point(p) -> bool:
+    return not (isfinite(p.x) and isfinite(p.y))
+
+
+def _shape_points(shape):
+    if isinstance(shape, PolygonShape):
+        return shape.points
+    if isinstance(shape, BoxShape):
+        return (shape.low, shape.high)
+    if isinstance(shape, DiscShape):
+        return (shape.center,)
+    return (shape.point,)
+
+
+def _non_finite(plan: PlanFile):
+    """(text, span) of every number in the file that is not finite (a Point keeps floats, not
+    Numbers: a bad coordinate is reported at its point)."""
+    def numbers(*items):
+        for n in items:
+            if n is not None and not isfinite(n.value):
+                yield n.text, n.span
+
+    def shape(sh):
+        if sh is None:
+            return
+        for p in _shape_points(sh):
+            if _bad_point(p):
+                yield "in this point", p.span
+        if isinstance(sh, DiscShape):
+            yield from numbers(sh.radius)
+
+    for s in plan.scenes:
+        yield from shape(s.bounds)
+        for o in s.obstacles:
+            yield from shape(o.shape)
+        yield from numbers(s.friction, s.sensing_error,
+                           s.friction_angle and s.friction_angle.number,
+                           s.control_error and s.control_error.number)
+    for t in plan.tasks:
+        yield from shape(t.start)
+        for g in t.goals:
+            if isinstance(g, GoalEdge):
+                for p in (g.a, g.b):
+                    if _bad_point(p):
+                        yield "in this point", p.span
+            else:
+                yield from shape(g.shape)
+        if t.directions is not None:
+            yield from numbers(t.directions.count, *(a.number for a in t.directions.angles))
+        yield from numbers(t.max_steps, t.gripper_error and t.gripper_error.number)
+    for p in plan.parts:
+        yield from shape(p.polygon)
+        if p.center is not None and _bad_point(p.center):
+            yield "in this point", p.center.span
 
 
 @rule
@@ -203,12 +221,7 @@ class FiniteNumbers(Rule):
     codes = ("E310",)
 
     def check(self, plan: PlanFile):
-        for decl in plan.declarations:
-            for s in decl.statements:
-                for number, x, y, span in _numbers(s.value):
-                    if math.isfinite(x) and math.isfinite(y):
-                        continue
-                    text = number.text if number is not None else "in this point"
-                    what = f"{text[:20]}{'...' if len(text) > 20 else ''}"
-                    yield Diagnostic("E310", f"the number {what} is too large", span,
-                                     hint="numbers must fit a double (below about 1e308)")
+        for text, span in _non_finite(plan):
+            what = f"{text[:20]}{'...' if len(text) > 20 else ''}"
+            yield Diagnostic("E310", f"the number {what} is too large", span,
+                             hint="numbers must fit a double (below about 1e308)")

@@ -65,7 +65,7 @@ def test_random_token_sequences(tokens, gaps):
        st.lists(st.lists(st.sampled_from(TOKENS), max_size=12), min_size=4, max_size=4))
 def test_declaration_shaped_soup(kinds, bodies):
     """Well-formed heads with random bodies: gets deep into every kind of block."""
-    text = "\n".join(f"{k} n{i} {{ {' '.join(b)} }}" for i, (k, b) in enumerate(zip(kinds, bodies)))
+    text = "\n".join(f"{k} n{i} {{ {' '.join(b)} }}" for i, (k, b) in enumerate(zip(kinds, bodies, strict=False)))
     assert_well_formed(text)
 
 
