@@ -273,6 +273,10 @@ def _reason(pl: _Planner, max_steps: int, ndirs: int) -> str:
     eps_fail = [x for x in f if x[1] == "eps"]
     head = f"no plan with at most {max_steps} motion(s) over {ndirs} candidate direction(s)"
     parts = []
+    ta = world.control_error + world.friction_angle
+    if ta >= math.pi / 2:
+        parts.append(f"theta + alpha = {math.degrees(ta):.3g} deg >= 90 deg, so the robot can "
+                     f"stick on every edge it pushes against")
     if eps_fail:
         parts.append(f"the goal region is too small to be recognised with sensing error "
                      f"epsilon = {world.sensing_error:g}: no point of it is 2 epsilon away from "
