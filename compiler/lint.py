@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import os
 from dataclasses import dataclass
+
+from lark.exceptions import UnexpectedInput
 
 from .build import build, fast_build
 from .checks import check
 from .diagnostics import Diagnostic
 from .model import PlanFile, Span
-from .parse import parse_text
+from .parse import parser, recover
 
 
 @dataclass(frozen=True)
@@ -42,8 +45,16 @@ def _lint_text(text: str, path: str) -> LintResult:
     if plan is not None:
         syntax: list[Diagnostic] = []
     else:
-        tree, syntax, broken = parse_text(text, path)
-        plan = build(tree, path, broken)
+        cleaned, syntax, broken = recover(text, path)
+        plan = fast_build(cleaned, path)
+        if plan is not None:
+            plan = dataclasses.replace(plan, broken_names=broken)
+        else:
+            try:
+                tree = parser().parse(cleaned)
+            except UnexpectedInput:
+                tree = None
+            plan = build(tree, path, broken)
     diags = list(syntax) + check(plan)
     return LintResult(path, text, plan, tuple(sorted(diags, key=Diagnostic.sort_key)))
 

@@ -163,37 +163,40 @@ def _blank(text: str, start: int, end: int) -> str:
 _DECL_HEAD = re.compile(r"(scene|task|part)\s+[A-Za-z_][A-Za-z0-9_]*\s*\{|units\b")
 
 
-def _declaration_starts(text: str) -> list[int]:
+_DECL_SCAN = re.compile(r"#[^\n]*|[{}]|(?<!\w)(?:scene|task|part|units)(?!\w)")
+
+
+def _declaration_starts(text: str, begin: int = 0, stop_after: int | None = None) -> list[int]:
     """Offsets where top-level declarations begin: a declaration keyword at brace depth 0,
     or a `kind name {` head at the start of a line (so a missing '}' does not swallow the
-    rest of the file)."""
-    starts, depth, i, n = [], 0, 0, len(text)
-    while i < n:
-        c = text[i]
+    rest of the file). A regular-expression scan: only braces and keywords cost Python time.
+
+    `begin` must be 0 or a declaration start (depth 0 there); the scan stops at the first
+    start beyond `stop_after`."""
+    starts, depth = [], 0
+    for m in _DECL_SCAN.finditer(text, begin):
+        if stop_after is not None and starts and starts[-1] > stop_after:
+            break
+        c = text[m.start()]
         if c == "#":
-            j = text.find("\n", i)
-            i = n if j < 0 else j
             continue
         if c == "{":
             depth += 1
         elif c == "}":
             depth = max(0, depth - 1)
-        elif (c.isalpha()) and (i == 0 or not (text[i - 1].isalnum() or text[i - 1] == "_")):
-            at_line_start = i == 0 or text[i - 1] == "\n"
-            m = _DECL_HEAD.match(text, i)
-            if m and (depth == 0 or at_line_start):
+        else:
+            i = m.start()
+            if _DECL_HEAD.match(text, i) and (depth == 0 or i == 0 or text[i - 1] == "\n"):
                 starts.append(i)
                 depth = 0
-            while i < n and (text[i].isalnum() or text[i] == "_"):
-                i += 1
-            continue
-        i += 1
     return starts
 
 
-def _declaration_bounds(text: str, pos: int) -> tuple[int, int, str | None]:
+def _declaration_bounds(text: str, pos: int, starts: list[int] | None = None
+                        ) -> tuple[int, int, str | None]:
     """The start and end offsets of the top-level declaration around `pos`, and its name."""
-    starts = _declaration_starts(text)
+    if starts is None:
+        starts = _declaration_starts(text)
     before = [s for s in starts if s <= pos]
     after = [s for s in starts if s > pos]
     start = before[-1] if before else 0
@@ -258,17 +261,39 @@ def parse_text(text: str, path: str) -> tuple[Tree | None, list[Diagnostic], fro
         return parser().parse(text), [], frozenset()
     except UnexpectedInput:
         pass
+    cleaned, diagnostics, broken = recover(text, path)
+    try:
+        tree = parser().parse(cleaned)
+    except UnexpectedInput:
+        tree = None
+    return tree, diagnostics, broken
+
+
+def _blank_prefix(text: str, end: int) -> str:
+    return re.sub(r"[^\n]+", lambda m: " " * len(m.group()), text[:end]) + text[end:]
+
+
+def recover(text: str, path: str) -> tuple[str, list[Diagnostic], frozenset[str]]:
+    """The syntax diagnostics of a file that does not parse, the file with every declaration
+    that held an error blanked out (positions kept), and the names of those declarations.
+
+    After each error the parse resumes at the declaration before the broken one (everything
+    earlier parsed, so it is blanked for the parser), which keeps recovery linear in the
+    size of the file rather than a full parse per error."""
     diagnostics: list[Diagnostic] = []
     broken: set[str] = set()
     dropped: list[tuple[int, int]] = []
     current = text
+    resume = 0  # everything before this offset of `current` is known to parse
     for _ in range(MAX_SYNTAX_ERRORS):
         try:
-            parser().parse(current)
+            parser().parse(_blank_prefix(current, resume) if resume else current)
             break
         except UnexpectedInput as err:
             pos = _error_offset(err, current)
-            decl_start, decl_end, name = _declaration_bounds(current, max(0, min(pos, len(current) - 1)))
+            starts = _declaration_starts(current, resume, stop_after=pos)
+            decl_start, decl_end, name = _declaration_bounds(
+                current, max(0, min(pos, len(current) - 1)), starts)
             diagnostics.append(_diagnose(err, path, current, _block_kind(current, decl_start)))
             if name:
                 broken.add(name)
@@ -282,11 +307,9 @@ def parse_text(text: str, path: str) -> tuple[Tree | None, list[Diagnostic], fro
             if nxt == current:
                 break
             current = nxt
+            earlier = [st for st in starts if st < decl_start]
+            resume = max(resume, earlier[-1] if earlier else 0)
     cleaned = text
     for a, b in dropped:
         cleaned = _blank(cleaned, a, b)
-    try:
-        tree = parser().parse(cleaned)
-    except UnexpectedInput:
-        tree = None
-    return tree, diagnostics, frozenset(broken)
+    return cleaned, diagnostics, frozenset(broken)
