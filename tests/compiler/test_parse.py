@@ -204,3 +204,21 @@ def test_fast_reader_equals_lark_path(text):
 def test_fast_reader_gives_up_on_anything_else(text):
     assert fast_build(text, "t.plan") is None
     tree, _, _ = parse_text(text, "t.plan")  # and the Lark path is the one that judges it
+
+
+def test_recovery_in_a_large_file_reports_every_error_at_its_place():
+    import sys
+    sys.path.insert(0, str(pathlib.Path(__file__).parents[2] / "benchmarks"))
+    from bench_parse import generate
+
+    text = generate(400)
+    bad = text.replace("friction 0.05", "frction 0.05")  # every 7th scene
+    expected = []
+    i = bad.find("frction")
+    while i >= 0:
+        expected.append(("E101", bad.count("\n", 0, i) + 1, i - bad.rfind("\n", 0, i)))
+        i = bad.find("frction", i + 1)
+    assert len(expected) == 15
+    got = codes(bad)
+    assert [c for c in got if c[0] == "E101"] == expected
+    assert [c for c in got if c[0].startswith("E") and c[0] != "E101"] == []
