@@ -26,6 +26,7 @@ intervals.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -328,8 +329,11 @@ class CompliantState:
 # Sticking geometry and nature choices
 
 
+@lru_cache(maxsize=128)
 def sticking_geometry(world: World, u: float) -> BaseGeometry:
-    """Points where the robot can stick under command u: sticking edges (segments) and vertices."""
+    """Points where the robot can stick under command u: sticking edges (segments) and vertices.
+
+    Cached: the same (immutable) geometry is returned for the same world and command."""
     parts = [LineString([e.a, e.b]) for e in sticking_edges(world, u)]
     pts = [Point(v.point) for v in sticking_vertices(world, u)]
     if not parts and not pts:

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
@@ -34,9 +35,43 @@ def safe_buffer(geom: BaseGeometry, radius: float) -> BaseGeometry:
     return geom.buffer(radius * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
 
 
+#: Buffers of the large, fixed sets (free space, a step's reachable set, sticking geometry,
+#: subgoals) are computed once, not on every interval: id -> (geometry, radius, prepared buffer).
+_FIXED: dict[tuple[int, float], tuple[BaseGeometry, BaseGeometry]] = {}
+_FIXED_LIMIT = 256
+
+
+def fixed_buffer(geom: BaseGeometry, radius: float) -> BaseGeometry:
+    """`safe_buffer` of a geometry that does not change, cached and prepared for fast tests."""
+    key = (id(geom), radius)
+    hit = _FIXED.get(key)
+    if hit is not None and hit[0] is geom:
+        return hit[1]
+    if len(_FIXED) >= _FIXED_LIMIT:
+        _FIXED.clear()
+    out = safe_buffer(geom, radius)
+    shapely.prepare(out)
+    _FIXED[key] = (geom, out)  # keeps `geom` alive, so its id is not reused while cached
+    return out
+
+
+def clip(region: BaseGeometry, fixed: BaseGeometry) -> BaseGeometry:
+    """region & fixed, skipping the overlay when `fixed` (prepared) already covers region."""
+    if fixed.covers(region):
+        return region
+    return region.intersection(fixed)
+
+
+_UNIT_CIRCLE = np.array([(math.cos(a), math.sin(a)) for a in
+                         np.linspace(0.0, 2.0 * math.pi, 4 * QUAD_SEGS, endpoint=False)])
+
+
 def safe_disc(center, radius: float) -> BaseGeometry:
-    """A polygon containing the closed disc of `radius` about `center`."""
-    return safe_buffer(Point(center), radius)
+    """A polygon containing the closed disc of `radius` about `center` (a circumscribed
+    regular polygon, built directly: this runs on every interval)."""
+    if radius <= 0.0:
+        return Point(center)
+    return shapely.polygons(np.asarray(center, dtype=float) + (radius * CIRCUMSCRIBE) * _UNIT_CIRCLE)
 
 
 def slack(world: World) -> float:
@@ -51,8 +86,7 @@ class PositionIState:
 
     @classmethod
     def initial(cls, world: World, start: BaseGeometry) -> PositionIState:
-        free = safe_buffer(world.free_space, slack(world))
-        return cls(world, start.intersection(free))
+        return cls(world, clip(start, fixed_buffer(world.free_space, slack(world))))
 
     @property
     def is_empty(self) -> bool:
@@ -63,8 +97,10 @@ class PositionIState:
         r = self.world.sensing_error + slack(self.world)
         return PositionIState(self.world, self.region.intersection(safe_disc(reading_position, r)))
 
-    def project(self, dt: float, u: float, *, moving: bool, reachable: BaseGeometry | None = None) -> PositionIState:
-        """Forward projection over an interval of length dt under command u.
+    def project(self, dt: float, u: float, *, moving: bool, reachable: BaseGeometry | None = None,
+                reading_position=None) -> PositionIState:
+        """Forward projection over an interval of length dt under command u (then, if a
+        reading position is given, intersected with its sensing disc).
 
         Moving: every point within distance dt (unit speed bounds every motion: free flight at
         speed 1, sliding at |v.t| - mu|v.n| <= 1) inside closed free space, and inside the
@@ -74,27 +110,31 @@ class PositionIState:
         """
         w = self.world
         eps = slack(w)
+        region = safe_buffer(self.region, dt + eps) if moving else self.region
+        if reading_position is not None:  # the small disc first: it keeps every overlay small
+            region = region.intersection(safe_disc(reading_position, w.sensing_error + eps))
         if moving:
-            region = safe_buffer(self.region, dt + eps).intersection(safe_buffer(w.free_space, eps))
+            region = clip(region, fixed_buffer(w.free_space, eps))
             if reachable is not None:
-                region = region.intersection(safe_buffer(reachable, eps))
+                region = clip(region, fixed_buffer(reachable, eps))
         else:
-            region = self.region.intersection(safe_buffer(sticking_geometry(w, u), eps))
+            region = clip(region, fixed_buffer(sticking_geometry(w, u), eps))
         return PositionIState(w, region)
 
     def update(self, reading, dt: float, u: float, reachable: BaseGeometry | None = None) -> PositionIState:
-        """Project over the interval, then intersect with the reading's sensing disc."""
-        return self.project(dt, u, moving=reading.moving, reachable=reachable).sense(reading.position)
+        """Project over the interval, intersected with the reading's sensing disc."""
+        return self.project(dt, u, moving=reading.moving, reachable=reachable,
+                            reading_position=reading.position)
 
     def inside(self, goal: BaseGeometry) -> bool:
         """Every possible position lies in the closed `goal` (up to the numerical slack)."""
         if self.region.is_empty:
             return False
-        return safe_buffer(goal, slack(self.world) * 2).covers(self.region)
+        return fixed_buffer(goal, slack(self.world) * 2).covers(self.region)
 
     def stuck_part(self, u: float) -> BaseGeometry:
         """The possible positions where the robot can stick under u."""
-        return self.region.intersection(safe_buffer(sticking_geometry(self.world, u), slack(self.world)))
+        return clip(self.region, fixed_buffer(sticking_geometry(self.world, u), slack(self.world)))
 
 
 def squeeze_function():

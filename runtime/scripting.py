@@ -47,11 +47,30 @@ def load_factory(spec: str) -> Callable[[], object]:
     return factory
 
 
+#: Control interval of the scripts, as a fraction of the scene's diagonal: short enough that a
+#: step ends soon after its predicate holds, long enough that a run takes a few hundred
+#: intervals. (Soundness does not depend on it: the I-state update holds for any interval.)
+RELATIVE_DT = 1.0 / 250.0
+#: Time limit of one run, in scene diagonals travelled at unit speed.
+RELATIVE_MAX_TIME = 200.0
+
+
+def default_timing(program: Program) -> tuple[float, float]:
+    """(dt, max_time) for a program: relative to the scene's size for reach programs."""
+    if program.world is None:
+        return 0.05, 1000.0
+    size = program.world.size
+    return size * RELATIVE_DT, size * RELATIVE_MAX_TIME
+
+
 def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed: int = 0,
-                robot_factory: Callable[[], object] | None = None, dt: float = 0.05,
-                max_time: float = 1000.0, on_run: Callable[[int, dict], None] | None = None
+                robot_factory: Callable[[], object] | None = None, dt: float | None = None,
+                max_time: float | None = None, on_run: Callable[[int, dict], None] | None = None
                 ) -> RunSummary:
     """Execute `runs` times, each with a fresh robot; `on_run(i, record)` after each run."""
+    default_dt, default_max = default_timing(program)
+    dt = default_dt if dt is None else dt
+    max_time = default_max if max_time is None else max_time
     summary = RunSummary(program.task)
     for i in range(runs):
         robot = robot_factory() if robot_factory else Simulator(program, nature=nature, seed=seed + i)
