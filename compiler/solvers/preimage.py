@@ -7,7 +7,11 @@ set (a finite union of wall segments and corners); identical terminal sets are p
 sequence is closed by a final step that is sound for the goal:
 
 * `stick`: every point where the robot can stick (forward projection of the start set) lies in
-  the goal, and the start set lies in SB(goal, u);
+  the goal, the start set lies in SB(goal, u), and the robot is sure to stop: the forward
+  projection touches no stretch of wall on which nature can slide it both ways (there it can
+  keep the robot sliding to and fro for ever, and "stop when the robot stops" never fires;
+  every other motion is monotone along u or along an edge, so it ends). The same holds for
+  every intermediate stick step;
 * `sense`: (region goals) the start set lies in SB(G', u) with G' the trigger set: goal points
   x whose 2-epsilon disc meets the forward projection FP only inside the goal (this contains
   the goal shrunk by 2 epsilon). Reaching G' guarantees that the I-state FP n B(y, epsilon),
@@ -23,6 +27,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import shapely
+from mplan.runtime.mechanics import possible_slide_directions
 from mplan.runtime.world import World
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
@@ -145,6 +150,7 @@ class _Planner:
         self.goal_buf = goal.buffer(self.tol)
         self._fp: dict = {}
         self._sb: dict = {}
+        self._both_way: dict = {}
         self.failures: list[tuple[float, str, str]] = []  # (u, kind, detail) at depth 1
 
     def fp(self, S, skey, u):
@@ -158,6 +164,20 @@ class _Planner:
         if k not in self._sb:
             self._sb[k] = strong_backprojection(self.world, G, u)
         return self._sb[k]
+
+    def oscillation(self, fp, u) -> BaseGeometry:
+        """The stretches of wall in the forward projection where nature can slide the robot
+        both ways, so that it may never stop (empty if the robot is sure to stop)."""
+        if u not in self._both_way:
+            w = self.world
+            self._both_way[u] = [e.segment() for e in w.edges
+                                 if possible_slide_directions(e, u, w.control_error,
+                                                              w.friction_angle) == {1, -1}]
+        if not self._both_way[u] or fp.sticking.is_empty:
+            return EMPTY
+        near = shapely.union_all([seg.buffer(self.tol) for seg in self._both_way[u]])
+        hit = fp.sticking.intersection(near)
+        return hit if hit.length > 10 * self.tol else EMPTY
 
     def modes(self):
         if self.termination == "stick":
@@ -179,6 +199,11 @@ class _Planner:
                         where = _where(self.world, outside) if not T.is_empty else []
                         self.failures.append((u, "stick", "; ".join(dict.fromkeys(where))
                                               or "nowhere in the goal"))
+                    continue
+                if not self.oscillation(fp, u).is_empty:
+                    if record:
+                        self.failures.append((u, "oscillate", "; ".join(dict.fromkeys(
+                            _where(self.world, self.oscillation(fp, u))))))
                     continue
                 sb = self.sb(self.goal, b"goal", u)
                 if not sb.contains(S, self.tol):
@@ -237,7 +262,7 @@ def plan_reach(world: World, start: BaseGeometry, goal: BaseGeometry, *, directi
             for u in dirs:
                 fp = pl.fp(S, skey, u)
                 T = fp.sticking
-                if T.is_empty:
+                if T.is_empty or not pl.oscillation(fp, u).is_empty:
                     continue
                 tkey = _key(world, T)
                 if tkey in seen:
@@ -297,6 +322,11 @@ def _reason(pl: _Planner, max_steps: int, ndirs: int) -> str:
             top = ", ".join(f"{w} ({c} direction(s))" for w, c in counts.most_common(3))
             parts.append(f"in one motion the robot can stick outside the goal: on {top}")
         parts.append("no sequence of sticking subgoals leads into the goal")
+    osc = [x for x in f if x[1] == "oscillate"]
+    if osc and not stick:
+        where = osc[0][2] or "a wall"
+        parts.append(f"under {len({x[0] for x in osc})} direction(s) nature can keep the robot "
+                     f"sliding to and fro on {where}, so a stick termination may never fire")
     if not parts:
         parts.append("the start set is not inside the strong backprojection of the goal for "
                      "any candidate direction")

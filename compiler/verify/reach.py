@@ -7,9 +7,10 @@ tol = max(1e3 x snap grid, 10 x world.tolerance) (the arrangement's snap roundin
 
 (b) Simulation: `runs_per_step` executions per step (split evenly over the natures "random",
 "extremes" and "adversarial", at least one each) from random points of the step's start set,
-with the simulator of `mplan.runtime.compliant`. A `stick` run succeeds when it ends inside the
-subgoal (stuck, or still sliding to and fro on a sticking edge of the subgoal at the time limit,
-which nature can keep up forever; counted apart as `ended_stuck`); a `sense` run when it touches the trigger set (goal points whose 2-epsilon disc meets the
+with the simulator of `mplan.runtime.compliant`. A `stick` run succeeds when it comes to rest
+inside the subgoal (the command's termination fires only when the robot stops; the planner
+rejects stick steps on which nature could keep the robot sliding to and fro for ever); a
+`sense` run when it touches the trigger set (goal points whose 2-epsilon disc meets the
 forward projection only inside the goal; `preimage.sense_trigger`), which is where the I-state
 termination fires, and stops inside the goal.
 
@@ -137,9 +138,9 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
             if s.termination == "sense":
                 ok = np.asarray(res.touched, bool) & inside
             else:
-                # Stuck inside the subgoal; or, at the time limit, still inside it: nature can
-                # keep a robot sliding to and fro on a sticking edge of the subgoal forever.
-                ok = inside
+                # Stopped inside the subgoal: a stick command ends only when the robot stops
+                # (the planner rejects steps on which nature could keep it sliding for ever).
+                ok = inside & np.asarray(res.stuck, bool)
             n_ok = int(ok.sum())
             step_rec["natures"][nature] = {"runs": len(starts), "successes": n_ok,
                                            "ended_stuck": int(np.sum(ok & res.stuck))}

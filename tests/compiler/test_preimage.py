@@ -42,9 +42,14 @@ def test_two_step_plan_for_the_chamfered_hole():
     first, last = plan.steps
     assert all(isinstance(s, MoveStep) for s in plan.steps)
     assert first.termination == last.termination == "stick"
-    # first to a side wall of the bounds, then a slant down into the hole
-    assert math.cos(first.direction_rad) == pytest.approx(1.0, abs=1e-9) or \
-        math.cos(first.direction_rad) == pytest.approx(-1.0, abs=1e-9)
+    # first at a slant into a side wall, so the robot slides up it into a top corner of the
+    # bounds (straight into the wall it could slide to and fro for ever), then a slant down
+    # into the hole
+    off_normal = math.acos(abs(math.cos(first.direction_rad)))  # angle to the wall's normal
+    assert theta_plus_alpha(w) < off_normal < math.pi / 2 - w.control_error
+    corners = [(round(p.x, 9), round(p.y, 9)) for p in getattr(first.terminal_set, "geoms",
+                                                                 [first.terminal_set])]
+    assert len(corners) == 1 and corners[0] in ((0.0, 80.0), (100.0, 80.0))
     assert 0 < abs(math.cos(last.direction_rad)) < 0.9 and math.sin(last.direction_rad) < 0
     assert first.terminal_set.equals(last.start_set)
     assert GOAL.buffer(1e-6).covers(last.terminal_set)
@@ -54,7 +59,36 @@ def test_two_step_plan_for_the_chamfered_hole():
     assert first.reachable.buffer(1e-6).covers(START)
 
 
-def test_the_hand_plan_left_then_300_is_sound():
+def theta_plus_alpha(w):
+    return w.control_error + w.friction_angle
+
+
+def test_straight_into_a_wall_may_never_stop():
+    """Under u = 180 deg the robot can stick on the wall x = 0 (theta > alpha), but nature can
+    also slide it up or down there for ever: a stick command might never end. The planner
+    must not use it, and the reason says so; the simulator's extremes nature shows it."""
+    import numpy as np
+    from mplan.runtime.compliant import simulate
+
+    w = chamfer()
+    wall = LineString([(0, 30), (0, 80)])
+    with pytest.raises(NoPlan) as exc:  # every point where it can stick is in the goal wall ...
+        plan_reach(w, START, wall, directions_rad=[math.pi], max_steps=1)
+    assert "to and fro" in str(exc.value)  # ... but it may never stop there
+    # at a slant it slides up the wall into the corner (0, 80), where it must stop
+    plan = plan_reach(w, START, wall, directions_rad=[165 * DEG], max_steps=1)
+    assert plan.steps[0].terminal_set.distance(Point(0, 80)) < 1e-9
+    with pytest.raises(NoPlan):
+        plan_reach(w, START, GOAL, directions_rad=[math.pi, 300 * DEG], max_steps=3)
+    res = simulate(w, np.array([[50.0, 45.0]] * 20), math.pi, nature="extremes",
+                   rng=np.random.default_rng(1), max_time=2000.0)
+    on_wall = np.abs(res.final_positions[:, 0]) < 1e-6
+    assert on_wall.all() and not res.stuck.any()
+
+
+def test_the_hand_plan_left_then_300_reaches_the_goal():
+    """The issue's hand plan is right about where the robot can stick; it is only the
+    termination of its first step that nature can defeat (see the test above)."""
     w = chamfer()
     T = stick_set(w, START, math.pi)
     assert LineString([(0, 30), (0, 80)]).buffer(1e-6).covers(T)
