@@ -16,10 +16,11 @@ import statistics
 import time
 
 import numpy as np
+from shapely.geometry import LineString, Polygon, box
+
 from mplan.compiler.solvers.backprojection import strong_backprojection
 from mplan.compiler.solvers.preimage import plan_reach
 from mplan.runtime.world import World
-from shapely.geometry import LineString, Polygon, box
 
 DEG = math.pi / 180
 

@@ -17,6 +17,7 @@ import statistics
 import time
 
 import numpy as np
+
 from mplan.compiler.solvers.squeeze import convex_hull, plan_squeeze, squeeze_function
 from mplan.compiler.verify.squeeze import verify_squeeze_plan
 

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from mplan.runtime import squeeze_physics as physics
 from mplan.runtime.program import Program
 

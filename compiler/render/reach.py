@@ -12,10 +12,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from mplan.runtime.mechanics import sticking_edges, sticking_vertices
-from mplan.runtime.program import MotionCommand, Program
 from shapely.geometry import LineString, MultiLineString, Point, Polygon, shape
 from shapely.geometry.base import BaseGeometry
+
+from mplan.runtime.mechanics import sticking_edges, sticking_vertices
+from mplan.runtime.program import MotionCommand, Program
 
 from .svg import (
     Bounds,

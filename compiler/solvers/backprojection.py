@@ -33,8 +33,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from mplan.runtime import mechanics as mech
-from mplan.runtime.world import World
 from shapely.geometry import (
     GeometryCollection,
     LinearRing,
@@ -44,6 +42,9 @@ from shapely.geometry import (
     Polygon,
 )
 from shapely.geometry.base import BaseGeometry
+
+from mplan.runtime import mechanics as mech
+from mplan.runtime.world import World
 
 #: Safety cap on the number of cast rays (reflections included).
 MAX_RAYS = 400_000

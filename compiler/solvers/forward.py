@@ -12,9 +12,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import shapely
-from mplan.runtime.world import World
 from shapely.geometry import GeometryCollection, MultiPoint
 from shapely.geometry.base import BaseGeometry
+
+from mplan.runtime.world import World
 
 from .backprojection import EMPTY, build_arrangement
 

@@ -27,10 +27,11 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 import shapely
-from mplan.runtime.mechanics import possible_slide_directions
-from mplan.runtime.world import World
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
+
+from mplan.runtime.mechanics import possible_slide_directions
+from mplan.runtime.world import World
 
 from .backprojection import EMPTY, grid_size, split_geometry, strong_backprojection
 from .forward import forward_projection

@@ -23,6 +23,7 @@ rotationally symmetric about c, so an asymmetric part is oriented completely),
 from __future__ import annotations
 
 import numpy as np
+
 from mplan.compiler.solvers.squeeze import (
     TWO_PI,
     DegeneratePart,

@@ -25,9 +25,10 @@ from dataclasses import replace
 
 import numpy as np
 import shapely
+from shapely.geometry.base import BaseGeometry
+
 from mplan.runtime import compliant
 from mplan.runtime.world import World
-from shapely.geometry.base import BaseGeometry
 
 from ..solvers.backprojection import grid_size, split_geometry
 from ..solvers.preimage import ReachPlan, sense_trigger

@@ -20,6 +20,7 @@ import dataclasses
 import math
 
 import numpy as np
+
 from mplan.compiler.solvers.squeeze import (
     REL_TOL,
     SqueezeFunction,

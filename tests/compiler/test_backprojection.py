@@ -4,10 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString, MultiLineString, Point, box
+
 from mplan.compiler.solvers.backprojection import Backprojection, strong_backprojection
 from mplan.runtime.compliant import advance, can_stick_at, locate_contact
 from mplan.runtime.world import World
-from shapely.geometry import LineString, MultiLineString, Point, box
 
 DEG = math.pi / 180
 DOWN = -math.pi / 2

@@ -4,10 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString, Point, box
+
 from mplan.compiler.solvers.forward import ForwardProjection, forward_projection, stick_set
 from mplan.runtime.compliant import simulate
 from mplan.runtime.world import World
-from shapely.geometry import LineString, Point, box
 
 DEG = math.pi / 180
 DOWN = -math.pi / 2

@@ -3,11 +3,12 @@
 import math
 
 import pytest
+from shapely.geometry import LineString, Point, box
+
 from mplan.compiler.solvers.backprojection import strong_backprojection
 from mplan.compiler.solvers.forward import stick_set
 from mplan.compiler.solvers.preimage import MoveStep, NoPlan, ReachPlan, plan_reach
 from mplan.runtime.world import World
-from shapely.geometry import LineString, Point, box
 
 DEG = math.pi / 180
 DIRS = [2 * math.pi * k / 24 for k in range(24)]
@@ -68,6 +69,7 @@ def test_straight_into_a_wall_may_never_stop():
     also slide it up or down there for ever: a stick command might never end. The planner
     must not use it, and the reason says so; the simulator's extremes nature shows it."""
     import numpy as np
+
     from mplan.runtime.compliant import simulate
 
     w = chamfer()

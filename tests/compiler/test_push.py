@@ -5,6 +5,7 @@ from collections import deque
 
 import numpy as np
 import pytest
+
 from mplan.compiler.solvers.push import (
     plan_push,
     polygon_centroid,

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString, MultiLineString, Point, box
+
 from mplan.compiler.cli import main
 from mplan.compiler.pipeline import CompiledTask, compile_file
 from mplan.compiler.render import report_html, task_svg
@@ -22,7 +24,6 @@ from mplan.compiler.render.svg import num
 from mplan.runtime.program import MotionCommand, Program, Push, Squeeze
 from mplan.runtime.squeeze_physics import simulate_squeeze
 from mplan.runtime.world import World
-from shapely.geometry import LineString, MultiLineString, Point, box
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from mplan.compiler.pipeline import compile_file
 from mplan.compiler.render import report_html
 

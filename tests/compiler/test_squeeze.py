@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from mplan.compiler.solvers.squeeze import (
     REL_TOL,
     DegeneratePart,

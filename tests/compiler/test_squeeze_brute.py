@@ -14,6 +14,7 @@ from collections import deque
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+
 from mplan.compiler.solvers.squeeze import DegeneratePart, plan_squeeze, squeeze_function
 from mplan.compiler.verify.squeeze import verify_squeeze_plan
 

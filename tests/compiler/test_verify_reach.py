@@ -5,10 +5,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString, Point, box
+
 from mplan.compiler.solvers.preimage import ReachPlan, plan_reach
 from mplan.compiler.verify.reach import VerificationFailed, sample_points, verify_reach_plan
 from mplan.runtime.world import World
-from shapely.geometry import LineString, Point, box
 
 DEG = math.pi / 180
 DIRS = [2 * math.pi * k / 24 for k in range(24)]

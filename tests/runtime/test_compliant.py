@@ -2,6 +2,8 @@ import math
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString, Point
+
 from mplan.runtime.compliant import (
     CompliantState,
     Contact,
@@ -12,7 +14,6 @@ from mplan.runtime.compliant import (
     sticking_geometry,
 )
 from mplan.runtime.world import World
-from shapely.geometry import LineString, Point
 
 DEG = math.pi / 180
 

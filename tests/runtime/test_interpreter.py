@@ -2,6 +2,8 @@ import json
 import math
 
 import pytest
+from shapely.geometry import LineString, Point, box
+
 from mplan.runtime import (
     InconsistentReadings,
     MotionCommand,
@@ -11,7 +13,6 @@ from mplan.runtime import (
     World,
     execute,
 )
-from shapely.geometry import LineString, Point, box
 
 
 class BoxRobot:

@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from shapely.geometry import LineString, Point, box
+
 from mplan.runtime import MotionCommand, Program, Reading, Simulator, World, execute
 from mplan.runtime.istate import (
     CIRCUMSCRIBE,
@@ -12,7 +14,6 @@ from mplan.runtime.istate import (
     safe_buffer,
     safe_disc,
 )
-from shapely.geometry import LineString, Point, box
 
 
 @given(st.floats(0.01, 5.0), st.floats(0, 2 * math.pi))

@@ -3,6 +3,7 @@
 import math
 
 import pytest
+
 from mplan.runtime.mechanics import (
     BREAK,
     SLIDE_BACKWARD,

@@ -3,8 +3,9 @@
 import math
 
 import pytest
-from mplan.runtime import MotionCommand, Program, Reading, Robot, Squeeze, World, execute
 from shapely.geometry import LineString, box
+
+from mplan.runtime import MotionCommand, Program, Reading, Robot, Squeeze, World, execute
 
 DEG = math.pi / 180
 ATAN_HALF = math.atan(0.5)  # diagonal of the 2x1 rectangle: the diameter function's maxima

@@ -2,9 +2,10 @@ import math
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString, Point, box
+
 from mplan.runtime import MotionCommand, Program, Robot, Simulator, World, execute
 from mplan.runtime.simulator import sample_region
-from shapely.geometry import LineString, Point, box
 
 DOWN = -math.pi / 2
 

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+
 from mplan.runtime import squeeze_physics as sp
 
 RECT = [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (0.0, 1.0)]
