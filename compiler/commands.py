@@ -12,6 +12,8 @@ import os
 import sys
 import tempfile
 
+from mplan.runtime.scripting import positive_count
+
 from .diagnostics import Diagnostic, render_text
 
 EXIT_OK, EXIT_ERRORS, EXIT_USAGE = 0, 1, 2
@@ -30,7 +32,7 @@ def register(sub) -> None:
     r = sub.add_parser("run", help="compile in memory and execute in the simulator")
     r.add_argument("file", metavar="FILE")
     r.add_argument("--task", metavar="NAME")
-    r.add_argument("--runs", type=_positive, default=1)
+    r.add_argument("--runs", type=positive_count, default=1)
     r.add_argument("--nature", choices=("random", "extremes", "adversarial"), default="random")
     r.add_argument("--seed", type=int, default=0)
     r.set_defaults(run=cmd_run)
@@ -48,18 +50,6 @@ def register(sub) -> None:
     except ImportError:
         return
     render_cli.register(sub)
-
-
-def _positive(text: str) -> int:
-    import argparse
-
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError("must be at least 1")
-    return value
 
 
 def _print_diagnostics(diags, sources) -> None:

@@ -116,7 +116,7 @@ def script_main(program: Program, argv: list[str] | None = None, *, prog: str | 
 
     parser = argparse.ArgumentParser(prog=prog, description=f"Run the mplan program for task "
                                                             f"'{program.task}' ({program.kind}).")
-    parser.add_argument("--runs", type=_positive, default=1, help="how many executions (default 1)")
+    parser.add_argument("--runs", type=positive_count, default=1, help="how many executions (default 1)")
     parser.add_argument("--nature", choices=NATURES, default="random",
                         help="how the simulator's nature chooses (default random)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
@@ -155,7 +155,8 @@ def script_main(program: Program, argv: list[str] | None = None, *, prog: str | 
     return 0 if summary.ok else 1
 
 
-def _positive(text: str) -> int:
+def positive_count(text: str) -> int:
+    """argparse type: a whole number of at least 1."""
     import argparse
 
     try:

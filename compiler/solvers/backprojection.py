@@ -683,6 +683,17 @@ class Backprojection:
         return self.geometry.buffer(tol).covers(geom)
 
 
+def assemble(polys, lines, pts):
+    """Cells of the arrangement -> (polygonal region, wall segments, isolated points)."""
+    region = shapely.coverage_union_all(polys) if polys else EMPTY
+    if not region.is_empty:
+        region = shapely.simplify(region, 0.0)
+    boundary = shapely.simplify(shapely.line_merge(shapely.union_all(lines)), 0.0) \
+        if lines else EMPTY
+    points = MultiPoint(pts) if pts else EMPTY
+    return region, boundary, points
+
+
 def strong_backprojection(world: World, goal: BaseGeometry, u: float) -> Backprojection:
     """Exact SB(goal, u): every trajectory under command u from these points touches the goal.
 
@@ -693,13 +704,7 @@ def strong_backprojection(world: World, goal: BaseGeometry, u: float) -> Backpro
     dmask = arr.backward_closure(arr.bad, absorbing=arr.goal)
     good = ~dmask
     good[-1] = False  # the sink
-    polys, lines, pts = arr.geometry_of(good)
-    region = shapely.coverage_union_all(polys) if polys else EMPTY
-    if not region.is_empty:
-        region = shapely.simplify(region, 0.0)
-    boundary = shapely.simplify(shapely.line_merge(shapely.union_all(lines)), 0.0) \
-        if lines else EMPTY
-    points = MultiPoint(pts) if pts else EMPTY
+    region, boundary, points = assemble(*arr.geometry_of(good))
     parts = [x for x in (region, boundary, points) if not x.is_empty]
     geometry = shapely.union_all(parts) if parts else EMPTY
     return Backprojection(region, boundary, points, geometry, u,

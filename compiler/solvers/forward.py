@@ -17,7 +17,7 @@ from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime.world import World
 
-from .backprojection import EMPTY, build_arrangement
+from .backprojection import EMPTY, assemble, build_arrangement
 
 __all__ = ["ForwardProjection", "forward_projection", "stick_set"]
 
@@ -37,21 +37,11 @@ class ForwardProjection:
     info: dict
 
 
-def _assemble(polys, lines, pts):
-    region = shapely.coverage_union_all(polys) if polys else EMPTY
-    if not region.is_empty:
-        region = shapely.simplify(region, 0.0)
-    boundary = shapely.simplify(shapely.line_merge(shapely.union_all(lines)), 0.0) \
-        if lines else EMPTY
-    points = MultiPoint(pts) if pts else EMPTY
-    return region, boundary, points
-
-
 def forward_projection(world: World, start: BaseGeometry, u: float) -> ForwardProjection:
     arr = build_arrangement(world, u, mode="forward", start=start)
     reached = arr.forward_closure(arr.start)
     reached[-1] = False
-    region, boundary, points = _assemble(*arr.geometry_of(reached))
+    region, boundary, points = assemble(*arr.geometry_of(reached))
     parts = [x for x in (region, boundary, points, start) if x is not None and not x.is_empty]
     reachable = shapely.union_all(parts) if parts else EMPTY
     _, slines, spts = arr.geometry_of(reached & arr.stick)

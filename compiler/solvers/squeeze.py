@@ -22,6 +22,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mplan.runtime.squeeze_physics import REL_TOL as PHYSICS_REL_TOL
+from mplan.runtime.squeeze_physics import convex_hull as physics_convex_hull
+
 __all__ = [
     "REL_TOL",
     "DegeneratePart",
@@ -37,7 +40,7 @@ __all__ = [
 ]
 
 #: The single tolerance of the solver, relative to the part's size.
-REL_TOL = 1e-9
+REL_TOL = PHYSICS_REL_TOL  # one tolerance for planner and physics
 
 TWO_PI = 2.0 * math.pi
 _BISECT_ITERS = 44  # interval halvings: T/4 * 2**-44 < 1e-13 rad
@@ -109,32 +112,15 @@ def _size(pts: np.ndarray) -> float:
 
 
 def convex_hull(vertices) -> np.ndarray:
-    """CCW convex hull by Andrew's monotone chain (O(n log n)); raises DegeneratePart."""
+    """CCW convex hull (the runtime's monotone chain, O(n log n)); raises DegeneratePart."""
     pts = _as_points(vertices)
     size = _size(pts)
     if size == 0.0:
         raise DegeneratePart("part is degenerate: all vertices coincide")
-    tol = REL_TOL * size
-    pts = np.unique(pts, axis=0)  # sorted lexicographically
-    seq = [tuple(p) for p in pts.tolist()]
-
-    def chain(points):
-        out: list[tuple[float, float]] = []
-        for px, py in points:
-            while len(out) >= 2:
-                (ox, oy), (ax, ay) = out[-2], out[-1]
-                # drop a when it is not strictly left of o->p (distance <= tol)
-                if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) <= tol * math.hypot(px - ox, py - oy):
-                    out.pop()
-                else:
-                    break
-            out.append((px, py))
-        return out
-
-    hull = chain(seq)[:-1] + chain(seq[::-1])[:-1]
-    if len(hull) < 3:
-        raise DegeneratePart("part is degenerate: its vertices are collinear (zero area)")
-    h = np.array(hull, dtype=float)
+    try:
+        h = physics_convex_hull(pts)
+    except ValueError:
+        raise DegeneratePart("part is degenerate: its vertices are collinear (zero area)") from None
     area = 0.5 * float(np.sum(h[:, 0] * np.roll(h[:, 1], -1) - np.roll(h[:, 0], -1) * h[:, 1]))
     if area <= REL_TOL * size * size:
         raise DegeneratePart(f"part is degenerate: zero area (area {area:.3g})")
