@@ -72,6 +72,8 @@ def _compile(args):
     _print_diagnostics(result.diagnostics, sources)
     if not result.ok:
         return result, EXIT_ERRORS
+    if not result.tasks:
+        print(f"mplan: {args.file} declares no task: nothing to do", file=sys.stderr)
     return result, EXIT_OK
 
 
