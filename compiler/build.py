@@ -7,7 +7,6 @@ The one thing decided here is what a statement means (e.g. `directions 24` is a 
 from __future__ import annotations
 
 import math
-import re
 
 from lark import Token, Transformer, v_args
 
@@ -146,7 +145,7 @@ class _Builder(Transformer):
     @v_args(meta=True)
     def scene_decl(self, meta, children):
         name, stmts = children[0], tuple(children[1:])
-        first = _first_values(stmts)
+        first = first_values(stmts)
         friction = first.get("friction")
         return Scene(
             name=name,
@@ -163,7 +162,7 @@ class _Builder(Transformer):
     @v_args(meta=True)
     def task_decl(self, meta, children):
         name, stmts = children[0], tuple(children[1:])
-        first = _first_values(stmts)
+        first = first_values(stmts)
         return Task(
             name=name,
             scene=first.get("scene"),
@@ -186,7 +185,7 @@ class _Builder(Transformer):
         settings = tuple(
             Setting("polygon", s, s.span) if isinstance(s, PolygonShape) else s for s in stmts
         )
-        first = _first_values(settings)
+        first = first_values(settings)
         return Part(
             name=name,
             polygon=polygons[0] if polygons else None,
@@ -199,7 +198,7 @@ class _Builder(Transformer):
         return children
 
 
-def _first_values(stmts) -> dict:
+def first_values(stmts) -> dict:
     """The value of the first statement of each keyword (repeats are reported by checks)."""
     out: dict = {}
     for s in stmts:
@@ -219,308 +218,3 @@ def build(tree, path: str, broken_names: frozenset[str] = frozenset()) -> PlanFi
         parts=tuple(i for i in items if isinstance(i, Part)),
         broken_names=broken_names,
     )
-
-
-# ---- the fast path ------------------------------------------------------------------------
-#
-# A hand-written recursive-descent reader of the same grammar, building the same model with
-# the same spans, for files that parse cleanly: Lark's LALR parser plus the tree transform
-# cost about 30 us a token, far too slow for large generated files. It gives up (returns None)
-# at the first thing it does not expect, and the caller falls back to the Lark path, which
-# reports syntax errors in words. tests/compiler/test_parse.py checks that both paths build
-# equal models.
-
-#: A token with the white space before it (Lark's WS; COMMENT is a token, dropped below).
-_FAST_TOKEN = re.compile(
-    r"([ \t\f\r\n]*)(#[^\n]*|[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
-    r"|[A-Za-z_][A-Za-z0-9_]*|[(){},])")
-#: The whole file as a sequence of tokens, white space and comments.
-_FAST_FILE = re.compile(  # atomic and possessive: a lexer never re-splits a token (and a
-    # backtracking `(a|b)*` over splittable tokens is exponential on a file that fails)
-    r"(?>[ \t\f\r\n]++|#[^\n]*+|[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
-    r"|[A-Za-z_][A-Za-z0-9_]*+|[(){},])*+")
-_WORD_START = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_")
-
-
-def _new_span(file: str, line: int, column: int, end_line: int, end_column: int) -> Span:
-    """Span(...) without the frozen dataclass's five guarded setattrs (a third of the time of
-    reading a large file goes to making spans); equal, hashable and ordered as Span(...)."""
-    span = _object_new(Span)
-    _object_setattr(span, "__dict__", {"file": file, "line": line, "column": column,
-                                       "end_line": end_line, "end_column": end_column})
-    return span
-
-
-_object_new = object.__new__
-_object_setattr = object.__setattr__
-
-
-class _GiveUp(Exception):
-    pass
-
-
-class _FastReader:
-    __slots__ = ("path", "kinds", "texts", "lines", "cols", "ends", "i", "n")
-
-    def __init__(self, text: str, path: str):
-        self.path = path
-        if _FAST_FILE.fullmatch(text) is None:
-            raise _GiveUp
-        # The file is a sequence of tokens, so finding them one after another reads it all.
-        texts, lines, cols = [], [], []
-        line, line_start, pos = 1, 0, 0
-        for ws, tok in _FAST_TOKEN.findall(text):
-            if ws:
-                if "\n" in ws:
-                    line += ws.count("\n")
-                    line_start = pos + ws.rfind("\n") + 1
-                pos += len(ws)
-            if tok[0] != "#":
-                texts.append(tok)
-                lines.append(line)
-                cols.append(pos - line_start + 1)
-            pos += len(tok)
-        kinds = ["word" if t[0] in _WORD_START else "punct" if t in "(){}," else "num"
-                 for t in texts]
-        self.kinds, self.texts, self.lines, self.cols = kinds, texts, lines, cols
-        self.ends = [c + len(t) for c, t in zip(cols, texts, strict=True)]
-        self.i, self.n = 0, len(kinds)
-
-    # -- tokens --
-    def _span(self, first: int, last: int) -> Span:
-        """The span from token `first` to token `last` (inclusive)."""
-        lines = self.lines
-        return _new_span(self.path, lines[first], self.cols[first], lines[last], self.ends[last])
-
-    def _peek(self) -> str | None:
-        return self.texts[self.i] if self.i < self.n else None
-
-    def _keyword(self, word: str) -> int:
-        i = self.i
-        if i >= self.n or self.texts[i] != word or self.kinds[i] != "word":
-            raise _GiveUp
-        self.i = i + 1
-        return i
-
-    def _punct(self, ch: str) -> int:
-        i = self.i
-        if i >= self.n or self.texts[i] != ch:
-            raise _GiveUp
-        self.i = i + 1
-        return i
-
-    def _name(self) -> Name:
-        i = self.i
-        if i >= self.n or self.kinds[i] != "word":
-            raise _GiveUp
-        self.i = i + 1
-        return Name(self.texts[i], self._span(i, i))
-
-    def _number(self) -> Number:
-        i = self.i
-        if i >= self.n or self.kinds[i] != "num":
-            raise _GiveUp
-        self.i = i + 1
-        text = self.texts[i]
-        return Number(float(text), text, self._span(i, i))
-
-    def _point(self) -> Point:
-        i = self.i
-        if i + 4 >= self.n or self.texts[i] != "(" or self.kinds[i + 1] != "num" \
-                or self.texts[i + 2] != "," or self.kinds[i + 3] != "num" or self.texts[i + 4] != ")":
-            raise _GiveUp
-        self.i = i + 5
-        return Point(float(self.texts[i + 1]), float(self.texts[i + 3]), self._span(i, i + 4))
-
-    def _points(self) -> list[Point]:
-        pts = [self._point()]
-        while self.i < self.n and self.texts[self.i] == "(":
-            pts.append(self._point())
-        return pts
-
-    def _angle(self) -> Angle:
-        first = self.i
-        number = self._number()
-        unit = None
-        if self.i < self.n and self.texts[self.i] in ("deg", "rad"):
-            unit = self.texts[self.i]
-            self.i += 1
-        radians = math.radians(number.value) if unit in ("deg", None) else number.value
-        return Angle(radians, unit, number, self._span(first, self.i - 1))
-
-    def _shape(self):
-        first = self.i
-        word = self._peek()
-        self.i += 1
-        if word == "point":
-            p = self._point()
-            return PointShape(p, self._span(first, self.i - 1))
-        if word == "box":
-            a = self._point()
-            b = self._point()
-            return BoxShape(a, b, self._span(first, self.i - 1))
-        if word == "polygon":
-            pts = self._points()
-            return PolygonShape(tuple(pts), self._span(first, self.i - 1))
-        if word == "disc":
-            c = self._point()
-            r = self._number()
-            return DiscShape(c, r, self._span(first, self.i - 1))
-        raise _GiveUp
-
-    def _setting(self, keyword: str, value, first: int) -> Setting:
-        return Setting(keyword, value, self._span(first, self.i - 1))
-
-    # -- statements --
-    def _scene_stmt(self) -> Setting:
-        first = self.i
-        word = self._peek()
-        self.i += 1
-        if word == "bounds":
-            a = self._point()
-            b = self._point()
-            span = self._span(first, self.i - 1)
-            return Setting("bounds", BoxShape(a, b, span), span)
-        if word == "obstacle":
-            name = self._name()
-            shape = self._shape()
-            span = self._span(first, self.i - 1)
-            return Setting("obstacle", Obstacle(name, shape, span), span)
-        if word == "friction":
-            if self._peek() == "angle":
-                self.i += 1
-                return self._setting("friction angle", self._angle(), first)
-            return self._setting("friction", self._number(), first)
-        if word == "control":
-            self._keyword("error")
-            return self._setting("control error", self._angle(), first)
-        if word == "sensing":
-            self._keyword("error")
-            return self._setting("sensing error", self._number(), first)
-        raise _GiveUp
-
-    def _task_stmt(self) -> Setting:
-        first = self.i
-        word = self._peek()
-        self.i += 1
-        if word in ("scene", "terminate", "squeeze", "push"):
-            return self._setting(word, self._name(), first)
-        if word == "start":
-            return self._setting("start", self._shape(), first)
-        if word == "goal":
-            which = self._peek()
-            self.i += 1
-            if which == "edge":
-                a = self._point()
-                b = self._point()
-                span = self._span(first, self.i - 1)
-                return Setting("goal", GoalEdge(a, b, span), span)
-            if which == "region":
-                shape = self._shape()
-                span = self._span(first, self.i - 1)
-                return Setting("goal", GoalRegion(shape, span), span)
-            raise _GiveUp
-        if word == "directions":
-            angles = []
-            if self.i < self.n and self.kinds[self.i] == "num":
-                angles.append(self._angle())
-                while self._peek() == ",":
-                    self.i += 1
-                    angles.append(self._angle())
-            span = self._span(first, self.i - 1)
-            if len(angles) == 1 and angles[0].unit is None:
-                value = Directions(angles[0].number, (), span)
-            else:
-                value = Directions(None, tuple(angles), span)
-            return Setting("directions", value, span)
-        if word == "max":
-            self._keyword("steps")
-            return self._setting("max steps", self._number(), first)
-        if word == "gripper":
-            self._keyword("error")
-            return self._setting("gripper error", self._angle(), first)
-        raise _GiveUp
-
-    def _part_stmt(self) -> Setting:
-        first = self.i
-        word = self._peek()
-        self.i += 1
-        if word == "polygon":
-            pts = self._points()
-            span = self._span(first, self.i - 1)
-            return Setting("polygon", PolygonShape(tuple(pts), span), span)
-        if word == "center":
-            return self._setting("center", self._point(), first)
-        raise _GiveUp
-
-    def _block(self, stmt) -> tuple[Name, tuple[Setting, ...]]:
-        name = self._name()
-        self._punct("{")
-        stmts = []
-        texts, kinds = self.texts, self.kinds
-        while True:
-            i = self.i
-            if i >= self.n:
-                raise _GiveUp
-            if texts[i] == "}":
-                self.i = i + 1
-                return name, tuple(stmts)
-            if kinds[i] != "word":
-                raise _GiveUp
-            stmts.append(stmt())
-
-    def read(self) -> PlanFile | None:
-        units: list[Units] = []
-        scenes: list[Scene] = []
-        tasks: list[Task] = []
-        parts: list[Part] = []
-        while self.i < self.n:
-            first = self.i
-            word = self._peek()
-            if self.kinds[first] != "word":
-                raise _GiveUp
-            self.i += 1
-            if word == "units":
-                name = self._name()
-                units.append(Units(name, self._span(first, self.i - 1)))
-            elif word == "scene":
-                name, stmts = self._block(self._scene_stmt)
-                first_values = _first_values(stmts)
-                scenes.append(Scene(
-                    name=name, bounds=first_values.get("bounds"),
-                    obstacles=tuple(s.value for s in stmts if s.keyword == "obstacle"),
-                    friction=first_values.get("friction"),
-                    friction_angle=first_values.get("friction angle"),
-                    control_error=first_values.get("control error"),
-                    sensing_error=first_values.get("sensing error"),
-                    statements=stmts, span=self._span(first, self.i - 1)))
-            elif word == "task":
-                name, stmts = self._block(self._task_stmt)
-                f = _first_values(stmts)
-                tasks.append(Task(
-                    name=name, scene=f.get("scene"), start=f.get("start"),
-                    goals=tuple(s.value for s in stmts if s.keyword == "goal"),
-                    directions=f.get("directions"), max_steps=f.get("max steps"),
-                    terminate=f.get("terminate"), squeeze=f.get("squeeze"), push=f.get("push"),
-                    gripper_error=f.get("gripper error"), statements=stmts,
-                    span=self._span(first, self.i - 1)))
-            elif word == "part":
-                name, stmts = self._block(self._part_stmt)
-                polygons = [s.value for s in stmts if s.keyword == "polygon"]
-                parts.append(Part(
-                    name=name, polygon=polygons[0] if polygons else None,
-                    center=_first_values(stmts).get("center"), statements=stmts,
-                    span=self._span(first, self.i - 1)))
-            else:
-                raise _GiveUp
-        return PlanFile(self.path, units[0] if units else None, tuple(scenes), tuple(tasks),
-                        tuple(parts))
-
-
-def fast_build(text: str, path: str) -> PlanFile | None:
-    """The model of a file that parses cleanly, without Lark; None if it does not (or if the
-    reader meets anything it is unsure of): then parse with `parse.parse_text` and `build`."""
-    try:
-        return _FastReader(text, path).read()
-    except (_GiveUp, IndexError, ValueError, OverflowError):
-        return None

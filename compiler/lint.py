@@ -9,9 +9,10 @@ from dataclasses import dataclass
 
 from lark.exceptions import UnexpectedInput
 
-from .build import build, fast_build
+from .build import build
 from .checks import check
 from .diagnostics import Diagnostic
+from .fastread import fast_build
 from .model import PlanFile, Span
 from .parse import parser, recover
 

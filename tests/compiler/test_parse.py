@@ -7,7 +7,8 @@ import re
 
 import pytest
 
-from mplan.compiler.build import build, fast_build
+from mplan.compiler.build import build
+from mplan.compiler.fastread import fast_build
 from mplan.compiler.lint import lint_text
 from mplan.compiler.parse import parse_text, parser
 
