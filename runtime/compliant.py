@@ -195,6 +195,22 @@ def _vertex_decision(world: World, vidx: int, v_angle: float):
     return "slide", (eidx, sign)
 
 
+def _slide(g, e, sign: int, speed: float, p, t: float, remaining: float, duration: float, pts):
+    """Slide along edge `e` toward its end (b if sign > 0, else a) at `speed`, for at most
+    `remaining` time. Appends the waypoint; returns (position, time, reached the end)."""
+    end = e.b if sign > 0 else e.a
+    dist = math.hypot(end[0] - p[0], end[1] - p[1])
+    if dist / speed > remaining and dist - speed * remaining > g.eps:
+        s = speed * remaining
+        p = (p[0] + sign * e.tangent[0] * s, p[1] + sign * e.tangent[1] * s)
+        pts.append((duration, p[0], p[1]))
+        return p, duration, False
+    t += dist / speed
+    p = (float(end[0]), float(end[1]))
+    pts.append((t, p[0], p[1]))
+    return p, t, True
+
+
 def _advance(world: World, position, contact: Contact | None, v_angle: float, duration: float,
              break_on_contact: bool = False):
     """Exact motion for `duration` under constant v.
@@ -231,17 +247,9 @@ def _advance(world: World, position, contact: Contact | None, v_angle: float, du
             if speed <= 1e-12:
                 return pts, contact, True
             sign = 1 if mode == SLIDE_FORWARD else -1
-            end = e.b if sign > 0 else e.a
-            dist = math.hypot(end[0] - p[0], end[1] - p[1])
-            if dist / speed > remaining and dist - speed * remaining > g.eps:
-                s = speed * remaining
-                p = (p[0] + sign * e.tangent[0] * s, p[1] + sign * e.tangent[1] * s)
-                t = duration
-                pts.append((t, p[0], p[1]))
+            p, t, at_end = _slide(g, e, sign, speed, p, t, remaining, duration, pts)
+            if not at_end:
                 break
-            t += dist / speed
-            p = (float(end[0]), float(end[1]))
-            pts.append((t, p[0], p[1]))
             contact = Contact("vertex", g.vertex_at_b[e.index] if sign > 0 else g.vertex_at_a[e.index])
             continue
         if contact is not None and contact.kind == "vertex":
@@ -253,18 +261,10 @@ def _advance(world: World, position, contact: Contact | None, v_angle: float, du
                 e = world.edges[eidx]
                 w = sliding_velocity(v_angle, e, alpha)
                 speed = math.hypot(*w)
-                end = e.b if sign > 0 else e.a
-                dist = math.hypot(end[0] - p[0], end[1] - p[1])
-                if dist / speed > remaining and dist - speed * remaining > g.eps:
-                    s = speed * remaining
-                    p = (p[0] + sign * e.tangent[0] * s, p[1] + sign * e.tangent[1] * s)
-                    t = duration
-                    pts.append((t, p[0], p[1]))
+                p, t, at_end = _slide(g, e, sign, speed, p, t, remaining, duration, pts)
+                if not at_end:
                     contact = Contact("edge", eidx)
                     break
-                t += dist / speed
-                p = (float(end[0]), float(end[1]))
-                pts.append((t, p[0], p[1]))
                 contact = Contact("vertex", g.vertex_at_b[eidx] if sign > 0 else g.vertex_at_a[eidx])
                 continue
             contact = None  # leaves into free space
