@@ -4,25 +4,18 @@ import math
 
 import numpy as np
 import pytest
+from chamfer_scene import DEG, chamfer
 from shapely.geometry import LineString, MultiLineString, Point, box
 
 from mplan.compiler.solvers.backprojection import Backprojection, strong_backprojection
 from mplan.runtime.compliant import advance, can_stick_at, locate_contact
 from mplan.runtime.world import World
 
-DEG = math.pi / 180
 DOWN = -math.pi / 2
 
-CHAMFER = (
-    ("left", ((0, 0), (44, 0), (44, 20), (40, 30), (0, 30))),
-    ("right", ((56, 0), (100, 0), (100, 30), (60, 30), (56, 20))),
-    ("floor", ((44, 0), (56, 0), (56, 5), (44, 5))),
-)
 CHAMFER_GOAL = LineString([(44, 5), (56, 5)])
 
 
-def chamfer(mu=0.1, theta=8 * DEG, eps=0.5):
-    return World((0, 0, 100, 80), CHAMFER, mu, theta, eps)
 
 
 def hole(mu, theta, w=20.0, h=30.0):

@@ -4,20 +4,15 @@ import math
 
 import numpy as np
 import pytest
+from chamfer_scene import DEG, chamfer
 from shapely.geometry import LineString, Point, box
 
 from mplan.compiler.solvers.forward import ForwardProjection, forward_projection, stick_set
 from mplan.runtime.compliant import simulate
 from mplan.runtime.world import World
 
-DEG = math.pi / 180
 DOWN = -math.pi / 2
 
-CHAMFER = (
-    ("left", ((0, 0), (44, 0), (44, 20), (40, 30), (0, 30))),
-    ("right", ((56, 0), (100, 0), (100, 30), (60, 30), (56, 20))),
-    ("floor", ((44, 0), (56, 0), (56, 5), (44, 5))),
-)
 
 
 @pytest.mark.parametrize("theta_deg", [4, 10, 20])
@@ -44,12 +39,12 @@ def test_sliding_floor_spreads_to_the_corners():
 
 
 def test_stick_set_of_the_chamfered_hole_moving_left():
-    w = World((0, 0, 100, 80), CHAMFER, 0.1, 8 * DEG, 0.5)
+    w = chamfer()
     T = stick_set(w, box(30, 42, 70, 50), math.pi)
     # theta > alpha: nature can slide the robot along the wall x = 0 up to the ceiling corner
     # and down to the block's corner
     assert T.symmetric_difference(LineString([(0, 30), (0, 80)])).length < 1e-5
-    w5 = World((0, 0, 100, 80), CHAMFER, 0.5, 8 * DEG, 0.5)
+    w5 = chamfer(mu=0.5)
     T5 = stick_set(w5, box(30, 42, 70, 50), math.pi)
     lo, hi = 42 - 70 * math.tan(8 * DEG), 50 + 70 * math.tan(8 * DEG)
     assert T5.symmetric_difference(LineString([(0, lo), (0, hi)])).length < 1e-5
@@ -66,7 +61,7 @@ def test_concave_corner_is_in_the_stick_set():
 
 @pytest.mark.parametrize("direction_deg", [270, 300, 180, 45])
 def test_simulated_runs_stay_in_the_forward_projection(direction_deg):
-    w = World((0, 0, 100, 80), CHAMFER, 0.1, 8 * DEG, 0.5)
+    w = chamfer()
     u = direction_deg * DEG
     start = box(30, 42, 70, 50)
     fp = forward_projection(w, start, u)
@@ -83,7 +78,7 @@ def test_simulated_runs_stay_in_the_forward_projection(direction_deg):
 
 
 def test_forward_from_wall_segment_and_corner_points():
-    w = World((0, 0, 100, 80), CHAMFER, 0.1, 8 * DEG, 0.5)
+    w = chamfer()
     T = stick_set(w, LineString([(0, 30), (0, 80)]), 300 * DEG)
     assert T.distance(Point(56, 5)) < 1e-9
     assert T.buffer(1e-6).covers(Point(56, 5))

@@ -3,26 +3,13 @@
 import math
 
 import pytest
+from chamfer_scene import DEG, DIRS, GOAL, START, chamfer
 from shapely.geometry import LineString, Point, box
 
 from mplan.compiler.solvers.backprojection import strong_backprojection
 from mplan.compiler.solvers.forward import stick_set
 from mplan.compiler.solvers.preimage import MoveStep, NoPlan, ReachPlan, plan_reach
 from mplan.runtime.world import World
-
-DEG = math.pi / 180
-DIRS = [2 * math.pi * k / 24 for k in range(24)]
-CHAMFER = (
-    ("left", ((0, 0), (44, 0), (44, 20), (40, 30), (0, 30))),
-    ("right", ((56, 0), (100, 0), (100, 30), (60, 30), (56, 20))),
-    ("floor", ((44, 0), (56, 0), (56, 5), (44, 5))),
-)
-GOAL = LineString([(44, 5), (56, 5)])
-START = box(30, 42, 70, 50)
-
-
-def chamfer(mu=0.1, theta=8 * DEG, eps=0.5):
-    return World((0, 0, 100, 80), CHAMFER, mu, theta, eps)
 
 
 def test_one_step_fails_for_the_wide_start_box():

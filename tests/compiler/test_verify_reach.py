@@ -1,30 +1,20 @@
 """Verification of reach plans: exact checks and simulation under the three natures."""
 
-import math
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from chamfer_scene import DEG, DIRS, GOAL, START, chamfer
 from shapely.geometry import LineString, Point, box
 
 from mplan.compiler.solvers.preimage import ReachPlan, plan_reach
 from mplan.compiler.verify.reach import VerificationFailed, sample_points, verify_reach_plan
 from mplan.runtime.world import World
 
-DEG = math.pi / 180
-DIRS = [2 * math.pi * k / 24 for k in range(24)]
-CHAMFER = (
-    ("left", ((0, 0), (44, 0), (44, 20), (40, 30), (0, 30))),
-    ("right", ((56, 0), (100, 0), (100, 30), (60, 30), (56, 20))),
-    ("floor", ((44, 0), (56, 0), (56, 5), (44, 5))),
-)
-GOAL = LineString([(44, 5), (56, 5)])
-START = box(30, 42, 70, 50)
-
 
 @pytest.fixture(scope="module")
 def chamfer_plan():
-    w = World((0, 0, 100, 80), CHAMFER, 0.1, 8 * DEG, 0.5)
+    w = chamfer()
     return w, plan_reach(w, START, GOAL, directions_rad=DIRS, max_steps=3)
 
 

@@ -2,6 +2,7 @@ import json
 import math
 
 import pytest
+from box_robot import BoxRobot
 from shapely.geometry import LineString, Point, box
 
 from mplan.runtime import (
@@ -13,32 +14,6 @@ from mplan.runtime import (
     World,
     execute,
 )
-
-
-class BoxRobot:
-    """A point in the box [0, 10]^2 moving exactly along the command, clamped to the walls
-    (frictionless sliding on axis-aligned walls); `noise(position)` is the sensing error."""
-
-    def __init__(self, position, noise=lambda p: (0.0, 0.0)):
-        self.position = position
-        self.noise = noise
-        self.moves = 0
-        self.log = []
-
-    def move(self, direction, duration):
-        x, y = self.position
-        nx = min(max(x + duration * math.cos(direction), 0.0), 10.0)
-        ny = min(max(y + duration * math.sin(direction), 0.0), 10.0)
-        moved = math.hypot(nx - x, ny - y) > 1e-12
-        self.position = (nx, ny)
-        self.moves += 1
-        dx, dy = self.noise(self.position)
-        reading = Reading((nx + dx, ny + dy), moved)
-        self.log.append((self.position, reading))
-        return reading
-
-    def squeeze(self, angle):  # pragma: no cover
-        raise AssertionError("no part")
 
 DOWN = -math.pi / 2
 

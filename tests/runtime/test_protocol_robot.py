@@ -3,9 +3,10 @@
 import math
 
 import pytest
+from box_robot import BoxRobot
 from shapely.geometry import LineString, box
 
-from mplan.runtime import MotionCommand, Program, Reading, Robot, Squeeze, World, execute
+from mplan.runtime import MotionCommand, Program, Robot, Squeeze, World, execute
 
 DEG = math.pi / 180
 ATAN_HALF = math.atan(0.5)  # diagonal of the 2x1 rectangle: the diameter function's maxima
@@ -58,36 +59,6 @@ def test_squeeze_program_on_hand_written_robot(start_deg):
     # the robot's true orientation is in the final I-state, mod pi
     assert math.remainder(robot.orientation - 135 * DEG, math.pi) == pytest.approx(0.0, abs=1e-9)
     assert [e["event"] for e in events] == ["squeeze", "squeeze", "done"]
-
-
-class BoxRobot:
-    """A point in the box [0, 10]^2 moving exactly along the command, clamped to the walls.
-
-    Clamping each coordinate is exactly frictionless sliding on axis-aligned walls.
-    `noise(position) -> offset` gives the sensing error (norm <= epsilon).
-    """
-
-    def __init__(self, position, noise=lambda p: (0.0, 0.0), size=10.0):
-        self.position = position
-        self.noise = noise
-        self.size = size
-        self.moves = 0
-        self.log = []
-
-    def move(self, direction, duration):
-        x, y = self.position
-        nx = min(max(x + duration * math.cos(direction), 0.0), self.size)
-        ny = min(max(y + duration * math.sin(direction), 0.0), self.size)
-        moved = math.hypot(nx - x, ny - y) > 1e-12
-        self.position = (nx, ny)
-        self.moves += 1
-        dx, dy = self.noise(self.position)
-        reading = Reading((nx + dx, ny + dy), moved)
-        self.log.append((self.position, reading))
-        return reading
-
-    def squeeze(self, angle):  # pragma: no cover
-        raise AssertionError("no part")
 
 
 def box_world(eps=0.5):
