@@ -140,8 +140,11 @@ class Scene:
 
     @property
     def mu(self) -> float:
+        """The Coulomb coefficient; NaN when the friction angle is not a finite angle (the
+        value checks report it, and no geometry is built from such a scene)."""
         if self.friction_angle is not None:
-            return math.tan(self.friction_angle.radians)
+            r = self.friction_angle.radians
+            return math.tan(r) if math.isfinite(r) else math.nan
         return self.friction.value if self.friction is not None else 0.0
 
     @property
@@ -175,10 +178,50 @@ class Directions:
     span: Span
 
     def radians(self) -> tuple[float, ...]:
+        """The candidate directions in [0, 2 pi), each once (a listed angle that names the same
+        direction as an earlier one, after normalisation, is dropped; lint warns about it)."""
         if self.count is not None:
-            n = int(self.count.value)
+            n = int(self.count.value) if math.isfinite(self.count.value) else 0
             return tuple(2.0 * math.pi * i / n for i in range(n)) if n > 0 else ()
-        return tuple(a.radians for a in self.angles)
+        out: list[float] = []
+        for a in self.angles:
+            if math.isfinite(a.radians):
+                r = normalized_direction(a.radians)
+                if not any(same_direction(r, q) for q in out):
+                    out.append(r)
+        return tuple(out)
+
+    def repeated(self) -> tuple[tuple[Angle, Angle], ...]:
+        """(angle, the earlier angle naming the same direction) for each repeat in the list."""
+        kept: list[Angle] = []
+        pairs: list[tuple[Angle, Angle]] = []
+        for a in self.angles:
+            if not math.isfinite(a.radians):
+                continue
+            first = next((k for k in kept if same_direction(a.radians, k.radians)), None)
+            if first is None:
+                kept.append(a)
+            else:
+                pairs.append((a, first))
+        return tuple(pairs)
+
+
+#: Two listed directions closer than this (radians, about 6e-8 deg) are the same direction:
+#: far below any control error a robot has, far above the rounding of a written angle.
+DIRECTION_TOLERANCE_RAD = 1e-9
+
+
+def normalized_direction(radians: float) -> float:
+    """The same direction in [0, 2 pi)."""
+    r = math.fmod(radians, 2.0 * math.pi)
+    if r < 0:
+        r += 2.0 * math.pi
+    return 0.0 if r >= 2.0 * math.pi else r
+
+
+def same_direction(a_rad: float, b_rad: float) -> bool:
+    d = abs(normalized_direction(a_rad) - normalized_direction(b_rad))
+    return min(d, 2.0 * math.pi - d) <= DIRECTION_TOLERANCE_RAD
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from ..diagnostics import Diagnostic
 from ..geometry import scene_world, shape_geometry
 from ..model import BoxShape, DiscShape, GoalEdge, GoalRegion, PlanFile, PointShape, PolygonShape
 from . import Rule, rule
-from .values import shapes
+from .values import MAX_COORDINATE, shape_in_range, shapes
 
 #: Tolerance for geometric tests, relative to the size of the thing tested.
 RELATIVE_TOLERANCE = 1e-9
@@ -75,24 +75,21 @@ class Polygons(Rule):
                 if prev.xy == cur.xy:
                     yield Diagnostic("W403", f"{what} repeats the vertex ({cur.x:g}, {cur.y:g})",
                                      cur.span, hint="remove the repeated point")
-            problem = polygon_problem(shape.coords)
-            if problem:
+            problem = polygon_problem(shape.coords) if shape_in_range(shape) else None
+            if problem:  # (out-of-range coordinates are reported by NumberRanges)
                 code, msg = problem
                 yield Diagnostic(code, f"{what} {msg}", shape.span)
 
 
 def _finite(shape) -> bool:
-    if isinstance(shape, PolygonShape):
-        pts = shape.points
-    elif isinstance(shape, BoxShape):
-        pts = (shape.low, shape.high)
-    elif isinstance(shape, DiscShape):
-        pts = (shape.center,)
-        if not math.isfinite(shape.radius.value):
-            return False
-    else:
-        pts = (shape.point,)
-    return all(math.isfinite(p.x) and math.isfinite(p.y) for p in pts)
+    """Finite and within the coordinate range (values.py reports the others)."""
+    return shape_in_range(shape)
+
+
+def scene_numbers_usable(scene) -> bool:
+    """The scene's physical numbers are finite, so a World can be built from it."""
+    eps = scene.sensing_error.value if scene.sensing_error is not None else 0.0
+    return all(math.isfinite(v) for v in (scene.mu, scene.theta)) and abs(eps) <= MAX_COORDINATE
 
 
 def valid_shape(shape) -> bool:
@@ -187,7 +184,7 @@ class SceneGeometry(Rule):
                 yield Diagnostic("E208", f"scene '{s.name.text}' has no bounds", s.name.span,
                                  hint="add `bounds (xmin, ymin) (xmax, ymax)`: free space lies inside it")
                 continue
-            if not valid_shape(s.bounds):
+            if not valid_shape(s.bounds) or not scene_numbers_usable(s):
                 continue
             tol = RELATIVE_TOLERANCE * _scale(s.bounds.corners) ** 2
             usable = True
@@ -207,7 +204,7 @@ class SceneGeometry(Rule):
 
 def _usable_scene(scenes: dict, name: str):
     s = scenes.get(name)
-    if s is None or s.bounds is None or not valid_shape(s.bounds):
+    if s is None or s.bounds is None or not valid_shape(s.bounds) or not scene_numbers_usable(s):
         return None
     if not all(valid_shape(o.shape) and not isinstance(o.shape, PointShape) for o in s.obstacles):
         return None

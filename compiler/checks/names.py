@@ -5,7 +5,7 @@ from __future__ import annotations
 import difflib
 
 from ..diagnostics import Diagnostic
-from ..model import PlanFile, Task
+from ..model import GoalRegion, PlanFile, Task
 from . import Rule, rule
 
 
@@ -113,11 +113,37 @@ class RepeatedStatements(Rule):
                 if key in REPEATABLE:
                     continue
                 if key in seen:
-                    yield Diagnostic("E205", f"`{s.keyword}` is given twice in "
-                                             f"'{decl.name.text}' (first at line {seen[key].span.line})",
+                    yield Diagnostic("E205", _repeat_message(s, seen[key], decl.name.text),
                                      s.span, hint="remove one of them")
                 else:
                     seen[key] = s
+
+
+def _repeat_message(again, first, where: str) -> str:
+    """Name what was actually written: `friction angle` after `friction` is a repeat of the
+    scene's friction, not a second `friction angle`."""
+    line = first.span.line
+    if again.keyword == first.keyword:
+        return f"`{again.keyword}` is given twice in '{where}' (first at line {line})"
+    return (f"`{again.keyword}` gives the friction of '{where}' again: "
+            f"`{first.keyword}` at line {line} already did")
+
+
+@rule
+class TerminationFitsGoal(Rule):
+    codes = ("E210",)
+
+    def check(self, plan: PlanFile):
+        for task in plan.tasks:
+            if (task.kind == "reach" and task.terminate is not None
+                    and task.terminate.text == "sense" and task.goals
+                    and not any(isinstance(g, GoalRegion) for g in task.goals)):
+                yield Diagnostic(
+                    "E210", f"task '{task.name.text}' ends its motions by sensing, but its goal "
+                            "is only edges: a sensed position can never prove the robot is on an "
+                            "edge of zero width", task.terminate.span,
+                    hint="use `terminate stick` (or `auto`, which sticks on goal edges), or give "
+                         "a `goal region` for sense termination")
 
 
 @rule

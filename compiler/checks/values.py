@@ -51,7 +51,8 @@ class AngleUnits(Rule):
 
 
 def _in_quarter_turn(angle: Angle) -> bool:
-    return 0.0 <= angle.radians < math.pi / 2
+    """In [0, 90) deg; a non-finite angle counts as in range here (E310 reports it)."""
+    return not isfinite(angle.radians) or 0.0 <= angle.radians < math.pi / 2
 
 
 @rule
@@ -160,8 +161,10 @@ class Sizes(Rule):
                                  hint="give two opposite corners")
 
 
-def _bad_point(p) -> bool:
-    return not (isfinite(p.x) and isfinite(p.y))
+#: The largest magnitude of a coordinate or length mplan plans with (in the file's units). Far
+#: beyond any real workcell (1e12 mm is a million kilometres), and small enough that areas,
+#: squared distances and the solvers' intermediate products stay far from overflow.
+MAX_COORDINATE = 1e12
 
 
 def _shape_points(shape):
@@ -174,54 +177,93 @@ def _shape_points(shape):
     return (shape.point,)
 
 
-def _non_finite(plan: PlanFile):
-    """(text, span) of every number in the file that is not finite (a Point keeps floats, not
-    Numbers: a bad coordinate is reported at its point)."""
-    def numbers(*items):
+def _point_size(p) -> float:
+    """The larger coordinate magnitude of a point (NaN if either is NaN)."""
+    return max(abs(p.x), abs(p.y)) if not (math.isnan(p.x) or math.isnan(p.y)) else math.nan
+
+
+def _numbers(plan: PlanFile):
+    """(magnitude, text, span, is_length) of every number in the file. A Point keeps floats,
+    not Numbers: its coordinates are reported at the point."""
+    def numbers(*items, length=False):
         for n in items:
-            if n is not None and not isfinite(n.value):
-                yield n.text, n.span
+            if n is not None:
+                yield abs(n.value), n.text, n.span, length
+
+    def points(*pts):
+        for p in pts:
+            yield _point_size(p), "in this point", p.span, True
 
     def shape(sh):
         if sh is None:
             return
-        for p in _shape_points(sh):
-            if _bad_point(p):
-                yield "in this point", p.span
+        yield from points(*_shape_points(sh))
         if isinstance(sh, DiscShape):
-            yield from numbers(sh.radius)
+            yield from numbers(sh.radius, length=True)
 
     for s in plan.scenes:
         yield from shape(s.bounds)
         for o in s.obstacles:
             yield from shape(o.shape)
-        yield from numbers(s.friction, s.sensing_error,
-                           s.friction_angle and s.friction_angle.number,
+        yield from numbers(s.sensing_error, length=True)
+        yield from numbers(s.friction, s.friction_angle and s.friction_angle.number,
                            s.control_error and s.control_error.number)
     for t in plan.tasks:
         yield from shape(t.start)
         for g in t.goals:
-            if isinstance(g, GoalEdge):
-                for p in (g.a, g.b):
-                    if _bad_point(p):
-                        yield "in this point", p.span
-            else:
-                yield from shape(g.shape)
+            yield from (points(g.a, g.b) if isinstance(g, GoalEdge) else shape(g.shape))
         if t.directions is not None:
             yield from numbers(t.directions.count, *(a.number for a in t.directions.angles))
         yield from numbers(t.max_steps, t.gripper_error and t.gripper_error.number)
     for p in plan.parts:
         yield from shape(p.polygon)
-        if p.center is not None and _bad_point(p.center):
-            yield "in this point", p.center.span
+        if p.center is not None:
+            yield from points(p.center)
+
+
+def shape_in_range(shape) -> bool:
+    """Every coordinate (and radius) of the shape finite and within MAX_COORDINATE: the
+    geometry checks judge only such shapes (the others are reported here)."""
+    if any(not _point_size(p) <= MAX_COORDINATE for p in _shape_points(shape)):
+        return False
+    return not isinstance(shape, DiscShape) or abs(shape.radius.value) <= MAX_COORDINATE
+
+
+def _short(text: str) -> str:
+    return f"{text[:20]}{'...' if len(text) > 20 else ''}"
 
 
 @rule
-class FiniteNumbers(Rule):
-    codes = ("E310",)
+class NumberRanges(Rule):
+    codes = ("E310", "E311")
 
     def check(self, plan: PlanFile):
-        for text, span in _non_finite(plan):
-            what = f"{text[:20]}{'...' if len(text) > 20 else ''}"
-            yield Diagnostic("E310", f"the number {what} is too large", span,
-                             hint="numbers must fit a double (below about 1e308)")
+        for size, text, span, is_length in _numbers(plan):
+            if not isfinite(size):
+                yield Diagnostic("E310", f"the number {_short(text)} is too large", span,
+                                 hint="numbers must be finite and fit a double (below about 1e308)")
+            elif is_length and size > MAX_COORDINATE:
+                what = "a coordinate" if text == "in this point" else f"the length {_short(text)}"
+                yield Diagnostic("E311", f"{what} is beyond {MAX_COORDINATE:g} in magnitude",
+                                 span, hint=f"mplan plans with coordinates and lengths up to "
+                                            f"{MAX_COORDINATE:g} (in the file's units); choose "
+                                            "larger units or move the scene nearer the origin")
+
+
+def _written(angle: Angle) -> str:
+    return " ".join(filter(None, (angle.number.text, angle.unit)))
+
+
+@rule
+class RepeatedDirections(Rule):
+    codes = ("W315",)
+
+    def check(self, plan: PlanFile):
+        for t in plan.tasks:
+            if t.directions is None:
+                continue
+            for again, first in t.directions.repeated():
+                yield Diagnostic("W315", f"direction {_written(again)} is the same as "
+                                         f"{_written(first)} at line {first.span.line}, column "
+                                         f"{first.span.column}; it is tried once",
+                                 again.span, hint="remove the repeat")

@@ -78,6 +78,7 @@ CASES = [
     ("E207", "max steps 3", "gripper error 1 deg", "gripper error 1 deg", 0),
     ("E208", "    bounds (0, 0) (10, 10)\n", "", "hole {", 0),
     ("E209", "    polygon (0, 0) (3, 0) (3, 1) (0, 2)\n", "    center (1, 1)\n", "block {", 0),
+    ("E210", "terminate auto", "terminate sense", "sense", 0),
     # units and ranges
     ("E300", "control error 5 deg", "control error 5", "5\n", 0),
     ("E300", "directions 24", "directions 270 deg, 240", "240", 0),
@@ -102,6 +103,15 @@ CASES = [
     ("E309", "units mm", "units furlongs", "furlongs", 0),
     ("E310", "friction 0.1", "friction 1e999", "1e999", 0),
     ("E310", "start point (5, 8)", "start point (5, 8e400)", "(5, 8e400)", 0),
+    ("E310", "control error 5 deg", "control error 1e309 deg", "1e309", 0),
+    ("E310", "friction 0.1", "friction angle 1e309 deg", "1e309", 0),
+    ("E311", "bounds (0, 0) (10, 10)", "bounds (0, 0) (1e200, 1)", "(1e200, 1)", 0),
+    ("E311", "start point (5, 8)", "start disc (5, 8) 1e200", "1e200", 0),
+    ("E311", "sensing error 0.5", "sensing error 1e13", "1e13", 0),
+    ("E311", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (1e200, 0) (0, 1)",
+     "(1e200, 0)", 0),
+    ("W315", "directions 24", "directions 270 deg, 180 deg, -90 deg", "-90 deg", 0),
+    ("W315", "directions 24", "directions 270 deg, 630 deg", "630 deg", 0),
     # polygons
     ("E400", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (3, 0) (0, 0)", "polygon", 0),
     ("E401", "polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (1, 1) (2, 2)", "polygon", 0),
@@ -153,6 +163,53 @@ CASES = [
 def test_injected_mistake_is_reported_where_it_is(code, old, new, needle, nth):
     text = inject(old, new)
     assert (code, *position(text, needle, nth)) in found(text)
+
+
+# Numbers at the edge of the range (issue 10): each gets exactly the diagnostics of its own
+# number, never an internal error or a misleading geometric one ("zero area", "collinear").
+EDGE_NUMBERS = [
+    ("bounds (0, 0) (10, 10)", "bounds (0, 0) (1e200, 1)", ["E311"]),
+    ("obstacle peg box (4, 0) (6, 2)", "obstacle peg polygon (4, 0) (6, 0) (6, 1e308) (4, 2)",
+     ["E311"]),
+    ("obstacle peg box (4, 0) (6, 2)", "obstacle peg polygon (0, -1e308) (4, 0) (6, 0)",
+     ["E311"]),
+    ("start point (5, 8)", "start disc (5, 8) 1e200", ["E311"]),
+    ("friction 0.1", "friction angle 1e309 deg", ["E310"]),
+    ("control error 5 deg", "control error 1e309 deg", ["E310"]),
+    ("polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (1e200, 0) (0, 1)", ["E311"]),
+    ("sensing error 0.5", "sensing error 1e12", []),  # the limit itself is allowed
+]
+
+
+@pytest.mark.parametrize("old,new,codes", EDGE_NUMBERS)
+def test_numbers_at_the_edge_get_only_their_own_diagnostic(old, new, codes):
+    text = inject(old, new)
+    assert [c for c, *_ in found(text) if c.startswith("E")] == codes
+
+
+def test_repeated_friction_names_what_was_written():
+    text = inject("friction 0.1", "friction 0.1\n    friction angle 20 deg")
+    d = _one(text, "E205")
+    assert "`friction angle`" in d.message and "`friction` at line 6" in d.message
+    d = _one(inject("max steps 3", "max steps 3\n    max steps 2"), "E205")
+    assert d.message == "`max steps` is given twice in 'reach' (first at line 16)"
+
+
+def test_repeated_directions_are_tried_once():
+    from mplan.compiler.lint import lint_text as lt
+    text = inject("directions 24", "directions 270 deg, 270 deg, -90 deg, 630 deg, 90 deg")
+    plan = lt(text, "t.plan").plan
+    assert plan.tasks[0].direction_angles() == pytest.approx((3 * math.pi / 2, math.pi / 2))
+    ws = [d for d in lt(text, "t.plan").diagnostics if d.code == "W315"]
+    assert len(ws) == 3 and all("270 deg at line 15, column 16" in d.message for d in ws)
+
+
+def test_sense_with_only_goal_edges_is_rejected_at_once_with_a_hint():
+    d = _one(inject("terminate auto", "terminate sense"), "E210")
+    assert "goal region" in d.hint and "stick" in d.hint
+    # a region goal makes sense termination meaningful: no E210
+    text = inject("goal edge (4, 2) (6, 2)", "goal region box (4, 2) (6, 3)")
+    assert "E210" not in [c for c, *_ in found(inject("terminate auto", "terminate sense", text))]
 
 
 def test_severities():
