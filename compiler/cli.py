@@ -23,16 +23,24 @@ class _Parser(argparse.ArgumentParser):
 
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="mplan", description="Compile manipulation plans under uncertainty.")
+    p.add_argument("--version", action="version", version=f"mplan {_version()}")
+    p.add_argument("--debug", action="store_true",
+                   help="on an internal error, show its traceback (default: one line, exit 2)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
     lint = sub.add_parser("lint", help="check .plan files and print diagnostics")
     lint.add_argument("paths", nargs="+", metavar="PATH", help="files or folders (recursing into *.plan)")
-    lint.add_argument("--format", choices=("text", "json"), default="text")
+    lint.add_argument("--format", choices=("text", "json"), default="text",
+                      help="text: gcc-style lines with the source and carets (default); "
+                           "json: one array of diagnostics")
     lint.add_argument("--strict", action="store_true", help="treat warnings as errors (exit 1)")
     lint.set_defaults(run=cmd_lint)
 
     _add_later_commands(sub)
+    for command in sub.choices.values():  # `mplan compile --debug ...` works as well
+        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                             help="on an internal error, show its traceback")
     return p
 
 
@@ -67,6 +75,15 @@ def cmd_lint(args) -> int:
     return EXIT_OK
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("mplan")
+    except PackageNotFoundError:  # running from a source tree that was never installed
+        return "unknown"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
@@ -78,7 +95,10 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         return EXIT_OK
     except Exception as e:  # noqa: BLE001 - an internal failure is one line, never a traceback
-        print(f"mplan: internal error: {type(e).__name__}: {e}", file=sys.stderr)
+        if getattr(args, "debug", False):
+            raise
+        print(f"mplan: internal error: {type(e).__name__}: {e} (run with --debug for the "
+              "traceback)", file=sys.stderr)
         return EXIT_USAGE
 
 

@@ -21,8 +21,8 @@ EXIT_OK, EXIT_ERRORS, EXIT_USAGE = 0, 1, 2
 
 def register(sub) -> None:
     c = sub.add_parser("compile", help="plan, verify and emit runnable scripts (or JSON)")
-    c.add_argument("file", metavar="FILE")
-    c.add_argument("--task", metavar="NAME", help="only this task")
+    c.add_argument("file", metavar="FILE", help="the .plan file")
+    c.add_argument("--task", metavar="NAME", help="only this task (default: every task)")
     c.add_argument("--emit", choices=("script", "json"), default="script",
                    help="script: one Python file per task in DIR; json: the plan document")
     c.add_argument("-o", "--output", metavar="OUT",
@@ -30,19 +30,25 @@ def register(sub) -> None:
     c.set_defaults(run=cmd_compile)
 
     r = sub.add_parser("run", help="compile in memory and execute in the simulator")
-    r.add_argument("file", metavar="FILE")
-    r.add_argument("--task", metavar="NAME")
-    r.add_argument("--runs", type=positive_count, default=1)
-    r.add_argument("--nature", choices=("random", "extremes", "adversarial"), default="random")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("file", metavar="FILE", help="the .plan file")
+    r.add_argument("--task", metavar="NAME", help="only this task (default: every task)")
+    r.add_argument("--runs", type=positive_count, default=1,
+                   help="executions per task, each from its own start (default 1)")
+    r.add_argument("--nature", choices=("random", "extremes", "adversarial"), default="random",
+                   help="how the simulator chooses within the errors: random, the cone's "
+                        "extremes, or adversarially (default random)")
+    r.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
     r.set_defaults(run=cmd_run)
 
     b = sub.add_parser("backproject", help="print the strong backprojection of a task's goal")
-    b.add_argument("file", metavar="FILE")
-    b.add_argument("--task", metavar="NAME", required=True)
-    b.add_argument("--direction", metavar="DEG", type=float, required=True,
-                   help="commanded direction in degrees, CCW from +x")
-    b.add_argument("--format", choices=("wkt", "geojson"), default="wkt")
+    b.add_argument("file", metavar="FILE", help="the .plan file")
+    b.add_argument("--task", metavar="NAME",
+                   help="the reach task whose goal is backprojected (default: the file's only "
+                        "reach task)")
+    b.add_argument("--direction", metavar="DEG", type=direction_degrees, required=True,
+                   help="commanded direction in degrees, CCW from +x (270, 270deg or '270 deg')")
+    b.add_argument("--format", choices=("wkt", "geojson"), default="wkt",
+                   help="wkt: the geometry as WKT (default); geojson: a GeoJSON Feature")
     b.set_defaults(run=cmd_backproject)
 
     try:
@@ -50,6 +56,22 @@ def register(sub) -> None:
     except ImportError:
         return
     render_cli.register(sub)
+
+
+def direction_degrees(text: str) -> float:
+    """argparse type: a finite angle in degrees, written `270`, `270deg` or `270 deg`."""
+    import argparse
+
+    number = text.strip()
+    if number.endswith("deg"):
+        number = number[:-3].rstrip()
+    try:
+        value = float(number)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an angle in degrees: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite angle: {text!r}")
+    return value
 
 
 def _print_diagnostics(diags, sources) -> None:
@@ -177,13 +199,9 @@ def cmd_backproject(args) -> int:
                        {lint.path: lint.source} if lint.source else {})
     if lint.errors or lint.plan is None:
         return EXIT_ERRORS
-    task = lint.plan.task(args.task)
-    if task is None or task.kind != "reach":
-        what = "no task" if task is None else "not a reach task:"
-        print(f"mplan: error: {what} '{args.task}' in {args.file}", file=sys.stderr)
-        return EXIT_USAGE
-    if not math.isfinite(args.direction):
-        print("mplan: error: --direction must be a finite number of degrees", file=sys.stderr)
+    task, problem = _reach_task(lint.plan, args.task)
+    if problem:
+        print(f"mplan: error: {problem} in {args.file}", file=sys.stderr)
         return EXIT_USAGE
     world = scene_world(lint.plan.scene(task.scene.text))
     sb = strong_backprojection(world, goal_geometry(task), math.radians(args.direction))
@@ -195,6 +213,21 @@ def cmd_backproject(args) -> int:
     else:
         print(geom.wkt)
     return EXIT_OK
+
+
+def _reach_task(plan, name: str | None):
+    """(the task to backproject, None) or (None, what is wrong)."""
+    if name is None:
+        reach = [t for t in plan.tasks if t.kind == "reach"]
+        if len(reach) == 1:
+            return reach[0], None
+        names = ", ".join(t.name.text for t in reach)
+        return None, (f"{len(reach)} reach tasks ({names}): choose one with --task" if reach
+                      else "no reach task")
+    task = plan.task(name)
+    if task is None or task.kind != "reach":
+        return None, f"{'no task' if task is None else 'not a reach task:'} '{name}'"
+    return task, None
 
 
 __all__ = ["register", "write_atomically", "Diagnostic"]

@@ -18,7 +18,7 @@ FORMATS = ("svg", "html")
 
 def register(sub) -> None:
     r = sub.add_parser("render", help="draw a task as SVG, or every task of a file as an HTML report")
-    r.add_argument("file", metavar="FILE")
+    r.add_argument("file", metavar="FILE", help="the .plan file")
     r.add_argument("--task", metavar="NAME", help="the task to draw (needed for SVG when the file has several)")
     r.add_argument("-o", "--output", metavar="OUT", required=True,
                    help="OUT.svg: one task's picture; OUT.html: the report of every task")
