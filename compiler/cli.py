@@ -38,10 +38,8 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _add_later_commands(sub) -> None:
     """Sub-commands that live in their own modules (compile, run, backproject, render)."""
-    try:
-        from . import commands
-    except ImportError:  # pragma: no cover - during bootstrap
-        return
+    from . import commands
+
     commands.register(sub)
 
 

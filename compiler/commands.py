@@ -45,10 +45,8 @@ def register(sub) -> None:
     b.add_argument("--format", choices=("wkt", "geojson"), default="wkt")
     b.set_defaults(run=cmd_backproject)
 
-    try:
-        from .render import cli as render_cli
-    except ImportError:
-        return
+    from .render import cli as render_cli
+
     render_cli.register(sub)
 
 

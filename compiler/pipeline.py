@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from shapely.geometry import mapping
 
-from mplan.runtime.program import MotionCommand, Program, Push, Squeeze
+from mplan.runtime.program import MotionCommand, Program, Push, Squeeze, step_time_bound
 
 from .diagnostics import Diagnostic
 from .geometry import goal_geometry, scene_world, start_geometry
@@ -166,8 +166,10 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
                                       f"verification: {e}") from e
     program = Program(
         task=task.name.text, kind="reach",
-        steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable)
-                    for s in verified.steps),
+        steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable,
+                                  step_time_bound(rec["longest_time"], world.size))
+                    for s, rec in zip(verified.steps, verified.verification["simulation"]["steps"],
+                                      strict=True)),
         world=world, start=start, goal=goal, verification=verified.verification,
     )
     document = {

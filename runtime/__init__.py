@@ -8,6 +8,7 @@ from .interpreter import (
     ExecutionError,
     InconsistentReadings,
     Result,
+    RobotFault,
     StepResult,
     StepTimeout,
     execute,
@@ -15,6 +16,7 @@ from .interpreter import (
 from .program import MotionCommand, Program, Push, Squeeze
 from .robot import Reading, Robot
 from .simulator import Simulator
+from .watchdog import Watchdog
 from .world import World
 
 __all__ = [
@@ -26,10 +28,12 @@ __all__ = [
     "Reading",
     "Result",
     "Robot",
+    "RobotFault",
     "Simulator",
     "Squeeze",
     "StepResult",
     "StepTimeout",
+    "Watchdog",
     "World",
     "execute",
 ]

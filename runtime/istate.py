@@ -20,6 +20,7 @@ from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
 from .compliant import sticking_geometry
+from .squeeze_physics import simulate_push_many, simulate_squeeze_many
 from .world import World
 
 #: Segments per quarter circle used for every buffer. A shapely buffer inscribes its arcs, so
@@ -138,21 +139,13 @@ class PositionIState:
 
 
 def squeeze_function():
-    """`simulate_squeeze_many(vertices, orientations, angle)` from the squeeze physics module,
-    or None while it is not available."""
-    try:
-        from .squeeze_physics import simulate_squeeze_many  # noqa: PLC0415
-    except ImportError:
-        return None
+    """`simulate_squeeze_many(vertices, orientations, angle)` from the squeeze physics module."""
     return simulate_squeeze_many
 
 
 def push_function():
-    try:
-        from . import squeeze_physics  # noqa: PLC0415
-    except ImportError:
-        return None
-    return getattr(squeeze_physics, "simulate_push_many", None)
+    """`simulate_push_many(vertices, orientations, angle)` from the squeeze physics module."""
+    return simulate_push_many
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,17 @@ from .world import World
 
 FORMAT = "mplan.program/1"
 
+#: A move step's time bound is this many times the longest termination time the compiler's
+#: simulation saw for the step (`step_time_bound`): the interpreter stops a step that runs
+#: longer (a robot that reports `moving=True` for ever) instead of waiting for `max_time`.
+TIME_BOUND_FACTOR = 4.0
+
+
+def step_time_bound(longest_simulated_time: float, world_size: float) -> float:
+    """The time bound of a move step: TIME_BOUND_FACTOR x the longest simulated termination
+    time, and at least 1% of the scene's size (a step that ends at once still gets readings)."""
+    return max(TIME_BOUND_FACTOR * float(longest_simulated_time), 0.01 * float(world_size))
+
 
 @dataclass(frozen=True)
 class Squeeze:
@@ -35,10 +46,13 @@ class MotionCommand:
     termination: str  # "stick" | "sense"
     subgoal: BaseGeometry  # shapely geometry (closed set)
     reachable: BaseGeometry | None = None  # planner's forward projection of the step (over-approx)
+    time_bound: float | None = None  # the step's longest allowed duration (None: the run's max_time)
 
     def __post_init__(self):
         if self.termination not in ("stick", "sense"):
             raise ValueError(f"termination must be 'stick' or 'sense', not {self.termination!r}")
+        if self.time_bound is not None and not (math.isfinite(self.time_bound) and self.time_bound > 0):
+            raise ValueError(f"time_bound must be a positive finite number, not {self.time_bound!r}")
 
 
 @dataclass(frozen=True)
@@ -137,6 +151,7 @@ def _step_to_literal(s) -> dict:
             "termination": s.termination,
             "subgoal": _wkt(s.subgoal),
             "reachable": _wkt(s.reachable),
+            "time_bound": None if s.time_bound is None else float(s.time_bound),
         }
     raise TypeError(f"not a program step: {s!r}")
 
@@ -148,8 +163,9 @@ def _step_from_literal(d: dict):
     if op == "push":
         return Push(_angle(d, "angle"))
     if op == "move":
+        bound = d.get("time_bound")
         return MotionCommand(_angle(d, "direction"), d["termination"], _geom(d["subgoal"]),
-                             _geom(d.get("reachable")))
+                             _geom(d.get("reachable")), None if bound is None else float(bound))
     raise ValueError(f"unknown step op {op!r}")
 
 
@@ -174,4 +190,4 @@ def _world_from_literal(d: dict) -> World:
     )
 
 
-__all__ = ["FORMAT", "MotionCommand", "Program", "Push", "Squeeze"]
+__all__ = ["FORMAT", "TIME_BOUND_FACTOR", "MotionCommand", "Program", "Push", "Squeeze", "step_time_bound"]

@@ -6,6 +6,7 @@ Kept in the runtime so generated scripts stay short and readable and depend only
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import math
@@ -13,9 +14,10 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .interpreter import ExecutionError, execute
+from .interpreter import ExecutionError, RobotFault, execute
 from .program import Program
 from .simulator import Simulator
+from .watchdog import DEFAULT_CALL_TIMEOUT, CallTimeout, Watchdog
 
 NATURES = ("random", "extremes", "adversarial")
 
@@ -65,21 +67,38 @@ def default_timing(program: Program) -> tuple[float, float]:
 
 def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed: int = 0,
                 robot_factory: Callable[[], object] | None = None, dt: float | None = None,
-                max_time: float | None = None, on_run: Callable[[int, dict], None] | None = None
-                ) -> RunSummary:
-    """Execute `runs` times, each with a fresh robot; `on_run(i, record)` after each run."""
+                max_time: float | None = None, on_run: Callable[[int, dict], None] | None = None,
+                call_timeout: float | None = DEFAULT_CALL_TIMEOUT,
+                script_timeout: float | None = None) -> RunSummary:
+    """Execute `runs` times, each with a fresh robot; `on_run(n, record)` after each run
+    (runs are numbered from 1; run n uses seed `seed + n - 1`).
+
+    A run that fails (a step timeout, inconsistent readings, a robot fault: a robot call or the
+    factory raising or timing out, a reading that is not two finite numbers and a bool) is
+    recorded with its error and the next run goes on. `call_timeout` bounds each robot call in
+    wall-clock seconds, `script_timeout` all runs together (runs not started in time fail)."""
+    if seed < 0:
+        raise ValueError(f"seed must be at least 0, not {seed}")
     default_dt, default_max = default_timing(program)
     dt = default_dt if dt is None else dt
     max_time = default_max if max_time is None else max_time
+    watchdog = Watchdog(call_timeout, script_timeout)
     summary = RunSummary(program.task)
-    for i in range(runs):
-        robot = robot_factory() if robot_factory else Simulator(program, nature=nature, seed=seed + i)
+    for n in range(1, runs + 1):
+        run_seed = seed + n - 1
+        record: dict = {"run": n, "seed": run_seed, "nature": nature if not robot_factory else None}
         events: list[dict] = []
-        record: dict = {"run": i, "seed": seed + i, "nature": nature if not robot_factory else None}
         try:
-            result = execute(program, robot, dt=dt, max_time=max_time, trace=events.append)
+            if watchdog.expired():
+                raise RobotFault(f"not started: the script's time limit of {script_timeout:g} s "
+                                 "is used up")
+            robot = (_new_robot(robot_factory, watchdog, program) if robot_factory
+                     else Simulator(program, nature=nature, seed=run_seed))
+            result = execute(program, robot, dt=dt, max_time=max_time, trace=events.append,
+                             watchdog=watchdog)
         except ExecutionError as e:
-            record.update(ok=False, error=f"{type(e).__name__}: {e}")
+            kind = "robot fault" if isinstance(e, RobotFault) else type(e).__name__
+            record.update(ok=False, error=f"run {n}: {kind}: {e}")
             summary.errors.append(record["error"])
         else:
             times = [float(s.time) for s in result.steps]
@@ -89,12 +108,30 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
         record["events"] = len(events)
         summary.runs += 1
         if on_run:
-            on_run(i, record)
+            on_run(n, record)
     return summary
 
 
+def _new_robot(factory: Callable[[], object], watchdog: Watchdog, program: Program):
+    """A robot from the user's factory, or a `RobotFault` saying why there is none."""
+    name = getattr(factory, "__name__", "factory")
+    try:
+        robot = watchdog.call(factory)
+    except CallTimeout as e:
+        raise RobotFault(f"the robot factory {name}() timed out: {e}") from None
+    except Exception as e:  # noqa: BLE001 - a factory that fails is a fault of this run
+        raise RobotFault(f"the robot factory {name}() raised {type(e).__name__}: {e}") from e
+    needed = {"reach": "move", "squeeze": "squeeze", "push": "push"}[program.kind]
+    if not callable(getattr(robot, needed, None)):
+        text = repr(robot)
+        text = text if len(text) <= 60 else text[:57] + "..."
+        raise RobotFault(f"the robot factory {name}() returned {text} ({type(robot).__name__}), "
+                         f"not a robot: it has no {needed}() method")
+    return robot
+
+
 def _step_record(step) -> dict:
-    out = {"time": float(step.time), "certain": bool(getattr(step, "certain", True))}
+    out = {"step": step.index, "time": float(step.time), "certain": bool(getattr(step, "certain", True))}
     state = getattr(step, "istate", None)
     if state is not None and hasattr(state, "wkt"):
         out["istate"] = state.wkt
@@ -119,33 +156,43 @@ def script_main(program: Program, argv: list[str] | None = None, *, prog: str | 
     parser.add_argument("--runs", type=positive_count, default=1, help="how many executions (default 1)")
     parser.add_argument("--nature", choices=NATURES, default="random",
                         help="how the simulator's nature chooses (default random)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
+    parser.add_argument("--seed", type=seed_number, default=0,
+                        help="seed of the first run, a whole number >= 0 (default 0)")
     parser.add_argument("--robot", metavar="MODULE:FACTORY",
                         help="a callable returning a Robot, called once per run")
+    parser.add_argument("--timeout", type=seconds, default=DEFAULT_CALL_TIMEOUT, metavar="SECONDS",
+                        help="wall-clock limit of each robot call, 0 for none "
+                             f"(default {DEFAULT_CALL_TIMEOUT:g})")
+    parser.add_argument("--script-timeout", type=seconds, default=0.0, metavar="SECONDS",
+                        help="wall-clock limit of all runs together, 0 for none (default 0)")
     parser.add_argument("--json", action="store_true", help="print a machine-readable trace")
     args = parser.parse_args(argv)
     try:
         factory = load_factory(args.robot) if args.robot else None
-    except (ImportError, AttributeError, ValueError) as e:
-        parser.error(f"cannot load robot {args.robot!r}: {e}")
+    except Exception as e:  # noqa: BLE001 - importing user code may raise anything
+        parser.error(f"cannot load robot {args.robot!r}: {type(e).__name__}: {e}")
     records: list[dict] = []
 
-    def report(i: int, record: dict) -> None:
+    def report(n: int, record: dict) -> None:
         records.append(record)
         if args.json:
             return
         if record["ok"]:
             times = ", ".join(f"{s['time']:.2f}" for s in record["steps"])
-            print(f"run {i}: goal certain (step times {times})")
+            print(f"run {n}: goal certain (step times {times})")
         else:
-            print(f"run {i}: FAILED: {record.get('error', 'goal not certain from the I-state')}")
+            print(f"run {n}: FAILED: {record.get('error', 'goal not certain from the I-state')}")
 
     if not args.json:
         print(f"task {program.task} ({program.kind}), {len(program.steps)} step(s):")
         for k, step in enumerate(program.steps, 1):
             print(f"  {k}. {describe_step(step)}")
-    summary = run_program(program, runs=args.runs, nature=args.nature, seed=args.seed,
-                          robot_factory=factory, on_run=report)
+    # Under --json, whatever the robot prints goes to stderr: stdout holds only the document.
+    with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
+        summary = run_program(program, runs=args.runs, nature=args.nature, seed=args.seed,
+                              robot_factory=factory, on_run=report,
+                              call_timeout=args.timeout or None,
+                              script_timeout=args.script_timeout or None)
     if args.json:
         json.dump({"task": program.task, "kind": program.kind, "runs": records,
                    "successes": summary.successes}, sys.stdout, indent=2)
@@ -157,12 +204,39 @@ def script_main(program: Program, argv: list[str] | None = None, *, prog: str | 
 
 def positive_count(text: str) -> int:
     """argparse type: a whole number of at least 1."""
+    value = _whole_number(text)
+    if value < 1:
+        raise _argument_error("must be at least 1")
+    return value
+
+
+def seed_number(text: str) -> int:
+    """argparse type: a seed, a whole number of at least 0 (numpy's generators take no less)."""
+    value = _whole_number(text)
+    if value < 0:
+        raise _argument_error(f"a seed is a whole number >= 0, not {value}")
+    return value
+
+
+def seconds(text: str) -> float:
+    """argparse type: a finite number of seconds >= 0 (0 means no limit)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise _argument_error(f"not a number of seconds: {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise _argument_error(f"seconds must be finite and >= 0, not {text!r}")
+    return value
+
+
+def _whole_number(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise _argument_error(f"not a whole number: {text!r}") from None
+
+
+def _argument_error(message: str):
     import argparse
 
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError("must be at least 1")
-    return value
+    return argparse.ArgumentTypeError(message)

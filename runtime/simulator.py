@@ -24,6 +24,7 @@ import shapely.ops
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
+from . import squeeze_physics
 from .compliant import NATURES, Contact, Nature, _advance, locate_contact
 from .program import Program
 from .robot import Reading
@@ -158,13 +159,7 @@ class Simulator:
     def _manipulate(self, name: str, angle: float) -> None:
         if self.program is None or self.program.part is None or self.orientation is None:
             raise RuntimeError("this simulator has no part to manipulate")
-        try:
-            from . import squeeze_physics  # noqa: PLC0415
-        except ImportError as exc:
-            raise RuntimeError("mplan.runtime.squeeze_physics is not available") from exc
-        fn = getattr(squeeze_physics, name, None)
-        if fn is None:
-            raise RuntimeError(f"squeeze_physics has no {name}")
+        fn = getattr(squeeze_physics, name)
         self.orientation = float(fn(list(self.program.part), self.orientation, angle))
 
 

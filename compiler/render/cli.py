@@ -67,9 +67,6 @@ def cmd_render(args) -> int:
     except UnknownTask as e:
         _error(str(e))
         return EXIT_USAGE
-    except ImportError as e:  # a planner this file needs is not installed (yet)
-        _error(f"cannot plan {args.file}: {e}")
-        return EXIT_USAGE
     lint = result.lint
     sources = {lint.path: lint.source} if lint.source else {}
     if result.diagnostics:

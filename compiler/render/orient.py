@@ -58,19 +58,16 @@ def part_center(task, program: Program, plan=None) -> np.ndarray:
 def curves(vertices, kind: str, center=None) -> Curves:
     alpha = np.linspace(0.0, TWO_PI, SAMPLES)
     if kind == "squeeze":
-        try:
-            from mplan.compiler.solvers import squeeze as solver
+        from mplan.compiler.solvers import squeeze as solver
 
-            wf, sf = solver.width_function(vertices), solver.squeeze_function(vertices)
-            p = sf.full_period
-            reps = int(round(TWO_PI / p))
-            breaks = np.concatenate([sf.breakpoints + k * p for k in range(reps)])
-            steps = np.concatenate([sf.values + k * p for k in range(reps)])
-            return Curves(alpha, np.asarray(wf.evaluate(alpha), dtype=float),
-                          np.sort(np.mod(wf.minima, TWO_PI)), np.sort(np.mod(wf.maxima, TWO_PI)),
-                          breaks, steps, "solver")
-        except ImportError:
-            pass
+        wf, sf = solver.width_function(vertices), solver.squeeze_function(vertices)
+        p = sf.full_period
+        reps = int(round(TWO_PI / p))
+        breaks = np.concatenate([sf.breakpoints + k * p for k in range(reps)])
+        steps = np.concatenate([sf.values + k * p for k in range(reps)])
+        return Curves(alpha, np.asarray(wf.evaluate(alpha), dtype=float),
+                      np.sort(np.mod(wf.minima, TWO_PI)), np.sort(np.mod(wf.maxima, TWO_PI)),
+                      breaks, steps, "solver")
     return _physics_curves(vertices, kind, center, alpha)
 
 

@@ -47,10 +47,9 @@ class Options:
 def _preimage(step: MotionCommand, doc_step: dict | None, world) -> BaseGeometry | None:
     if doc_step and doc_step.get("preimage"):
         return shape(doc_step["preimage"])
-    try:  # hand-built programs carry no preimage: ask the planner's backprojection, if present
-        from mplan.compiler.solvers.backprojection import strong_backprojection
-    except ImportError:
-        return None
+    # hand-built programs carry no preimage: ask the planner's backprojection
+    from mplan.compiler.solvers.backprojection import strong_backprojection
+
     sb = strong_backprojection(world, step.subgoal, step.direction)
     return getattr(sb, "geometry", sb)
 

@@ -145,6 +145,7 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
             n_ok = int(ok.sum())
             step_rec["natures"][nature] = {"runs": len(starts), "successes": n_ok,
                                            "ended_stuck": int(np.sum(ok & res.stuck))}
+            step_rec["longest_time"] = max(step_rec.get("longest_time", 0.0), float(np.max(res.times)))
             totals[nature]["runs"] += len(starts)
             totals[nature]["successes"] += n_ok
             if n_ok != len(starts):

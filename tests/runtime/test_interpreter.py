@@ -72,7 +72,7 @@ def test_stick_istate_not_inside_small_goal_times_out():
     prog = Program("tiny", "reach", (MotionCommand(DOWN, "stick", goal, None),),
                    world=world(0.5), start=box(4, 1, 6, 2), goal=goal)
     robot = BoxRobot((5.0, 1.0))
-    with pytest.raises(StepTimeout, match="step 0"):
+    with pytest.raises(StepTimeout, match="step 1 "):
         execute(prog, robot, dt=0.1, max_time=5.0)
     assert robot.moves == 50
 

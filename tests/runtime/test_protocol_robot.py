@@ -110,6 +110,6 @@ def test_squeeze_program_literal_round_trip_and_degrees_fallback():
     assert again.period == pytest.approx(math.pi)
     assert [s.angle for s in again.steps] == [0.0, pytest.approx(45 * DEG)]
     result = execute(again, RectangleSqueezer(0.3))
-    assert result.goal_certain and result.orientation_source in ("physics", "program")
+    assert result.goal_certain
     with pytest.raises(ValueError):
         Program.from_literal({**hand, "format": "other/9"})
