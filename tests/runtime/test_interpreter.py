@@ -159,3 +159,27 @@ def test_two_step_program_with_reachable_sets():
     assert [s.moves for s in result.steps] == [66, 56]
     assert result.steps[1].istate.distance(corner) < 1e-5
     assert result.time == pytest.approx(12.2)
+
+
+class StopsOnSecondStep(BoxRobot):
+    """Moves honestly down, then claims to be stuck on the floor while pushed left (frictionless
+    floor: it cannot stick there)."""
+
+    def move(self, direction, duration):
+        if direction == math.pi:
+            return Reading(self.position, False)
+        return super().move(direction, duration)
+
+
+def test_errors_and_traces_number_steps_from_one():
+    floor = LineString([(0, 0), (10, 0)])
+    steps = (MotionCommand(DOWN, "stick", floor, box(3, 0, 7, 8)),
+             MotionCommand(math.pi, "stick", Point(0, 0).buffer(0.01), LineString([(0, 0), (7, 0)])))
+    prog = Program("two", "reach", steps, world=world(0.3), start=box(4, 5, 6, 7),
+                   goal=Point(0, 0).buffer(0.01))
+    events = []
+    with pytest.raises(InconsistentReadings, match=r"^step 2 at t="):
+        execute(prog, StopsOnSecondStep((5.5, 6.5)), dt=0.1, trace=events.append)
+    starts = [e["step"] for e in events if e["event"] == "step_start"]
+    assert starts == [1, 2]
+    assert {e["step"] for e in events if e["event"] == "interval"} == {1}  # step 2 fails at once
