@@ -41,6 +41,8 @@ CODES: dict[str, Code] = {c.code: c for c in [
     Code("E207", _E, "statement does not belong to this kind of task", "task t { squeeze p  max steps 3 }"),
     Code("E208", _E, "scene lacks its bounds", "scene s { obstacle o box (0,0) (1,1) }"),
     Code("E209", _E, "part lacks its polygon", "part p { center (0, 0) }"),
+    Code("E220", _E, "task name shadows a module the scripts import, or is a Python keyword",
+         "task numpy { squeeze p }"),
     Code("E300", _E, "angle without a unit", "control error 8"),
     Code("E301", _E, "negative friction coefficient", "friction -0.1"),
     Code("E302", _E, "friction angle not in [0, 90) deg", "friction angle 95 deg"),

@@ -78,6 +78,10 @@ CASES = [
     ("E207", "max steps 3", "gripper error 1 deg", "gripper error 1 deg", 0),
     ("E208", "    bounds (0, 0) (10, 10)\n", "", "hole {", 0),
     ("E209", "    polygon (0, 0) (3, 0) (3, 1) (0, 2)\n", "    center (1, 1)\n", "block {", 0),
+    ("E220", "task orient {", "task numpy {", "numpy {", 0),
+    ("E220", "task reach {", "task mplan {", "mplan {", 0),
+    ("E220", "task orient {", "task json {", "json {", 0),
+    ("E220", "task orient {", "task class {", "class {", 0),
     # units and ranges
     ("E300", "control error 5 deg", "control error 5", "5\n", 0),
     ("E300", "directions 24", "directions 270 deg, 240", "240", 0),
