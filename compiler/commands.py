@@ -10,11 +10,17 @@ import json
 import math
 import os
 import sys
-import tempfile
 
-from mplan.runtime.scripting import positive_count
+from mplan.runtime.scripting import positive_count, seed_number
 
 from .diagnostics import Diagnostic, render_text
+from .outputs import (
+    file_problem,
+    folder_problem,
+    generated_by_mplan,
+    script_problem,
+    write_atomically,
+)
 
 EXIT_OK, EXIT_ERRORS, EXIT_USAGE = 0, 1, 2
 
@@ -26,7 +32,11 @@ def register(sub) -> None:
     c.add_argument("--emit", choices=("script", "json"), default="script",
                    help="script: one Python file per task in DIR; json: the plan document")
     c.add_argument("-o", "--output", metavar="OUT",
-                   help="script: the folder (default build/); json: the file (default stdout)")
+                   help="script: the folder (default build/); json: the file (default or '-': stdout)")
+    c.add_argument("-k", "--keep-going", action="store_true",
+                   help="write the output of the tasks that planned even if others did not (exit 1)")
+    c.add_argument("--force", action="store_true",
+                   help="overwrite DIR/<task>.py even if mplan did not write it")
     c.set_defaults(run=cmd_compile)
 
     r = sub.add_parser("run", help="compile in memory and execute in the simulator")
@@ -34,7 +44,9 @@ def register(sub) -> None:
     r.add_argument("--task", metavar="NAME")
     r.add_argument("--runs", type=positive_count, default=1)
     r.add_argument("--nature", choices=("random", "extremes", "adversarial"), default="random")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--seed", type=seed_number, default=0, help="seed of the first run, >= 0 (default 0)")
+    r.add_argument("-k", "--keep-going", action="store_true",
+                   help="run the tasks that planned even if others did not (exit 1)")
     r.set_defaults(run=cmd_run)
 
     b = sub.add_parser("backproject", help="print the strong backprojection of a task's goal")
@@ -75,54 +87,115 @@ def _compile(args):
     return result, EXIT_OK
 
 
+def _usage_error(message: str) -> int:
+    print(f"mplan: error: {message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def _selected_task_names(path: str, task: str | None) -> list[str] | None:
+    """The names of the tasks a compile would plan (lint only), or None if lint cannot tell."""
+    from .lint import lint_file
+    from .pipeline import UnknownTask, select_tasks
+
+    if not os.path.isfile(path):
+        return None
+    lint = lint_file(path)
+    if lint.errors or lint.plan is None:
+        return None
+    try:
+        return [t.name.text for t in select_tasks(lint.plan, task)]
+    except UnknownTask:
+        return None
+
+
+def _destination_problem(args) -> str | None:
+    """Why the output cannot be written, checked before any planning, or None."""
+    if args.emit == "json":
+        return None if args.output in (None, "-") else file_problem(args.output)
+    folder = args.output or "build"
+    problem = folder_problem(folder)
+    if problem:
+        return problem
+    for name in _selected_task_names(args.file, args.task) or ():
+        problem = script_problem(os.path.join(folder, f"{name}.py"), args.force)
+        if problem:
+            return problem
+    return None
+
+
+def _failed_task_names(result, task: str | None) -> list[str]:
+    from .pipeline import select_tasks
+
+    if result.lint.plan is None or result.lint.errors:
+        return []
+    planned = {t.name for t in result.tasks}
+    return [t.name.text for t in select_tasks(result.lint.plan, task) if t.name.text not in planned]
+
+
+def _stale_outputs(args, names) -> list[str]:
+    """Outputs of an earlier compile for these tasks that this one leaves as they were."""
+    if args.emit == "json":
+        out = args.output
+        return [out] if out not in (None, "-") and os.path.isfile(out) else []
+    folder = args.output or "build"
+    paths = [os.path.join(folder, f"{n}.py") for n in names]
+    return [p for p in paths if os.path.isfile(p) and generated_by_mplan(p)]
+
+
 def cmd_compile(args) -> int:
+    """Check the destinations, plan, then write every output or none (`-k`: those that planned)."""
     from .codegen import plan_json, render_script
 
+    problem = _destination_problem(args)
+    if problem:
+        return _usage_error(problem)
     result, code = _compile(args)
-    if code != EXIT_OK:
+    if result is None or (code != EXIT_OK and (result.lint.errors or result.lint.plan is None)):
         return code
+    failed = _failed_task_names(result, args.task)
+    if failed and not args.keep_going:
+        stale = _stale_outputs(args, failed + [t.name for t in result.tasks])
+        _report_unwritten(failed, stale, keep_going=False)
+        return EXIT_ERRORS
     if args.emit == "json":
-        text = plan_json(result)
-        if args.output:
-            write_atomically({args.output: text})
-        else:
-            sys.stdout.write(text)
-        return EXIT_OK
-    out_dir = args.output or "build"
-    files = {os.path.join(out_dir, f"{t.name}.py"): render_script(t, args.file) for t in result.tasks}
-    write_atomically(files)
+        files = {} if args.output in (None, "-") else {args.output: plan_json(result)}
+    else:
+        folder = args.output or "build"
+        files = {os.path.join(folder, f"{t.name}.py"): render_script(t, args.file) for t in result.tasks}
+    try:
+        write_atomically(files)
+    except OSError as e:
+        return _usage_error(f"nothing written: {e}")
+    if args.emit == "json" and not files:
+        sys.stdout.write(plan_json(result))
     for path in files:
         print(f"wrote {path}", file=sys.stderr)
+    if failed:
+        _report_unwritten(failed, _stale_outputs(args, failed) if args.emit == "script" else [],
+                          keep_going=True)
+        return EXIT_ERRORS
     return EXIT_OK
 
 
-def write_atomically(files: dict[str, str]) -> None:
-    """Write every file or none: all go to temporary files first, then each is renamed over
-    its target. A failure before the renames leaves the targets untouched."""
-    staged: list[tuple[str, str]] = []
-    try:
-        for path, text in files.items():
-            folder = os.path.dirname(path) or "."
-            os.makedirs(folder, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=".mplan-", suffix=".tmp", dir=folder)
-            staged.append((tmp, path))  # before writing, so a failed write is cleaned up too
-            with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-                f.write(text)
-            os.chmod(tmp, 0o644)
-    except BaseException:
-        for tmp, _ in staged:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        raise
-    for tmp, path in staged:
-        os.replace(tmp, path)
+def _report_unwritten(failed: list[str], stale: list[str], *, keep_going: bool) -> None:
+    names = ", ".join(failed)
+    if keep_going:
+        print(f"mplan: error: {len(failed)} task(s) did not plan and got no output: {names}",
+              file=sys.stderr)
+    else:
+        print(f"mplan: error: nothing written: {len(failed)} task(s) did not plan: {names} "
+              "(-k writes the tasks that did)", file=sys.stderr)
+    if stale:
+        print(f"mplan: note: left from an earlier compile, now stale: {', '.join(stale)}",
+              file=sys.stderr)
 
 
 def cmd_run(args) -> int:
     from mplan.runtime.scripting import run_program
 
     result, code = _compile(args)
-    if code != EXIT_OK:
+    failed = _failed_task_names(result, args.task) if result is not None else []
+    if code != EXIT_OK and not (args.keep_going and failed):
         return code
     progress = _Progress(sum(1 for _ in result.tasks) * args.runs) if sys.stderr.isatty() else None
     all_ok = True
@@ -140,6 +213,10 @@ def cmd_run(args) -> int:
               f"{summary.successes}/{summary.runs} runs reached the goal with certainty")
         for err in sorted(set(summary.errors))[:5]:
             print(f"  error: {err}")
+    if failed:
+        print(f"mplan: error: {len(failed)} task(s) did not plan and were not run: "
+              f"{', '.join(failed)}", file=sys.stderr)
+        return EXIT_ERRORS
     return EXIT_OK if all_ok else EXIT_ERRORS
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from mplan.compiler.cli import main
-from mplan.compiler.codegen import render_script
+from mplan.compiler.codegen import GENERATED_MARKER, render_script
 from mplan.compiler.commands import write_atomically
 from mplan.compiler.pipeline import compile_file
 
@@ -118,9 +118,11 @@ def test_compile_that_fails_for_one_task_leaves_existing_files(tmp_path, capsys)
                    + "\ntask impossible {\n    squeeze block\n    gripper error 89 deg\n}\n")
     out = tmp_path / "build"
     out.mkdir()
-    (out / "orient_block.py").write_text("previous\n")
+    previous = f"#!/usr/bin/env python3\n{GENERATED_MARKER}\nprevious\n"
+    (out / "orient_block.py").write_text(previous)
     assert main(["compile", str(src), "-o", str(out)]) == 1
-    assert (out / "orient_block.py").read_text() == "previous\n"
+    assert (out / "orient_block.py").read_text() == previous
     assert sorted(p.name for p in out.iterdir()) == ["orient_block.py"]
     err = capsys.readouterr().err
     assert "E700" in err and "impossible" in err
+    assert f"now stale: {out / 'orient_block.py'}" in err
