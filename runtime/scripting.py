@@ -75,14 +75,16 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
 
     A run that fails (a step timeout, inconsistent readings, a robot fault: a robot call or the
     factory raising or timing out, a reading that is not two finite numbers and a bool) is
-    recorded with its error and the next run goes on. `call_timeout` bounds each robot call in
-    wall-clock seconds, `script_timeout` all runs together (runs not started in time fail)."""
+    recorded with its error and the next run goes on. `call_timeout` bounds each call of a
+    `robot_factory` robot in wall-clock seconds, `script_timeout` all runs together (runs not
+    started in time fail)."""
     if seed < 0:
         raise ValueError(f"seed must be at least 0, not {seed}")
     default_dt, default_max = default_timing(program)
     dt = default_dt if dt is None else dt
     max_time = default_max if max_time is None else max_time
-    watchdog = Watchdog(call_timeout, script_timeout)
+    # The built-in simulator is mplan's own code: only the script's limit applies to it.
+    watchdog = Watchdog(call_timeout if robot_factory else None, script_timeout)
     summary = RunSummary(program.task)
     for n in range(1, runs + 1):
         run_seed = seed + n - 1
@@ -98,8 +100,8 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
                              watchdog=watchdog)
         except ExecutionError as e:
             kind = "robot fault" if isinstance(e, RobotFault) else type(e).__name__
-            record.update(ok=False, error=f"run {n}: {kind}: {e}")
-            summary.errors.append(record["error"])
+            record.update(ok=False, error=f"{kind}: {e}")
+            summary.errors.append(f"run {n}: {record['error']}")
         else:
             times = [float(s.time) for s in result.steps]
             record.update(ok=bool(result.goal_certain), steps=[_step_record(s) for s in result.steps])

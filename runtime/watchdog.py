@@ -62,6 +62,8 @@ class Watchdog:
         left = None if self.deadline is None else self.deadline - time.monotonic()
         if left is not None and (self.call_timeout is None or left < self.call_timeout):
             return left, "the script's time limit"
+        if self.call_timeout is None:
+            return None, "no limit"
         return self.call_timeout, f"the call time limit of {self.call_timeout:g} s"
 
     def call(self, fn: Callable, *args):

@@ -106,9 +106,9 @@ def test_run_program_reports_every_fault_and_goes_on():
     assert summary.runs == 6 and summary.successes == 3 and not summary.ok
     assert [r["run"] for r in records] == [1, 2, 3, 4, 5, 6]
     assert [r["ok"] for r in records] == [True, False, True, False, False, True]
-    assert records[1]["error"] == ("run 2: robot fault: step 1, interval 3: robot.move(-1.5708, 0.1) "
+    assert records[1]["error"] == ("robot fault: step 1, interval 3: robot.move(-1.5708, 0.1) "
                                    "raised RuntimeError: emergency stop")
-    assert records[3]["error"] == "run 4: robot fault: the robot factory factory() raised OSError: no robot on port 4"
+    assert summary.errors[1] == "run 4: robot fault: the robot factory factory() raised OSError: no robot on port 4"
     assert "returned '/home/user' (str), not a robot: it has no move() method" in records[4]["error"]
     json.dumps(records)
 
@@ -158,12 +158,38 @@ def test_script_timeout_bounds_all_runs_together():
 
 
 def test_watchdog_returns_values_and_reraises_errors():
-    dog = Watchdog(1.0)
-    assert dog.call(lambda a, b: a + b, 2, 3) == 5
-    with pytest.raises(KeyError):
-        dog.call({}.__getitem__, "x")
+    for dog in (Watchdog(1.0), Watchdog(None), Watchdog(None, 5.0)):
+        assert dog.call(lambda a, b: a + b, 2, 3) == 5
+        with pytest.raises(KeyError):
+            dog.call({}.__getitem__, "x")
     with pytest.raises(ValueError):
         Watchdog(-1.0)
+
+
+@pytest.mark.parametrize("call_timeout", [None, 10.0])
+def test_runs_succeed_with_and_without_the_call_watchdog(call_timeout):
+    summary = run_program(reach_program(), runs=3, dt=0.1, call_timeout=call_timeout,
+                          robot_factory=lambda: BoxRobot((5.0, 6.0)))
+    assert summary.ok and summary.successes == 3, summary.errors
+
+
+def test_script_text_output_names_run_and_fault_once(capsys):
+    class Jammed:
+        def squeeze(self, angle):
+            raise TimeoutError("jaws jammed")
+
+    import types
+
+    module = types.ModuleType("jammed_robot")
+    module.make = Jammed
+    sys.modules["jammed_robot"] = module
+    try:
+        assert script_main(SQUEEZE, ["--robot", "jammed_robot:make", "--timeout", "0"]) == 1
+    finally:
+        del sys.modules["jammed_robot"]
+    out = capsys.readouterr().out
+    assert "run 1: FAILED: robot fault: step 1: robot.squeeze(0) raised TimeoutError: jaws jammed" in out
+    assert "0/1 runs ended with the goal certain" in out
 
 
 class Slider:
