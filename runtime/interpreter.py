@@ -94,7 +94,7 @@ def _robot_call(watchdog: Watchdog | None, where: str, fn, *args):
     except CallTimeout as e:
         raise RobotFault(f"{where}: {call} timed out: {e}") from None
     except Exception as e:  # noqa: BLE001 - any failure of the robot is a fault of this run
-        raise RobotFault(f"{where}: {call} raised {type(e).__name__}: {e}") from e
+        raise RobotFault(f"{where}: {call} raised {type(e).__name__}: {safe_text(e, str)}") from e
 
 
 def _is_number(v) -> bool:
@@ -103,6 +103,16 @@ def _is_number(v) -> bool:
 
 def checked_reading(reading, where: str) -> Reading:
     """The reading as a clean `Reading` (two finite floats, a bool), or a `RobotFault`."""
+    try:
+        return _clean_reading(reading, where)
+    except RobotFault:
+        raise
+    except Exception as e:  # noqa: BLE001 - a reading whose attributes raise is a robot fault
+        raise RobotFault(f"{where}: the reading cannot be read: {type(e).__name__}: "
+                         f"{safe_text(e, str)}") from e
+
+
+def _clean_reading(reading, where: str) -> Reading:
     if not isinstance(reading, Reading):
         raise RobotFault(f"{where}: robot.move returned {_short(reading)}, not a Reading")
     pos, moving = reading.position, reading.moving
@@ -117,9 +127,17 @@ def checked_reading(reading, where: str) -> Reading:
     return Reading((x, y), bool(moving))
 
 
+def safe_text(value, show=repr, limit: int = 80) -> str:
+    """`show(value)` cut to `limit` characters; never raises (a robot's objects may)."""
+    try:
+        text = show(value)
+    except Exception:  # noqa: BLE001
+        text = f"<{type(value).__name__} that cannot be shown>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def _short(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
+    return safe_text(value)
 
 
 def execute(
@@ -158,14 +176,14 @@ def _execute_reach(program: Program, robot: Robot, dt: float, max_time: float, t
     for n, step in enumerate(program.steps, 1):
         if not isinstance(step, MotionCommand):
             raise ExecutionError(f"step {n}: {type(step).__name__} in a reach program")
-        u = step.direction
+        u, move = step.direction, _method(robot, "move", f"step {n}")
         t0, moves, limit = t, 0, _step_limit(step, dt)
         _event(trace, event="step_start", step=n, t=t, direction=u, termination=step.termination)
         while True:
             if t + dt > max_time + 1e-12 or t - t0 + dt > limit:
                 raise _timeout(n, step, t - t0, dt, max_time, limit, istate)
             where = f"step {n}, interval {moves + 1}"
-            reading = checked_reading(_robot_call(watchdog, where, robot.move, u, dt), where)
+            reading = checked_reading(_robot_call(watchdog, where, move, u, dt), where)
             t += dt
             moves += 1
             istate = istate.update(reading, dt, u, step.reachable)
@@ -235,11 +253,14 @@ def _execute_orientation(program: Program, robot: Robot, trace, watchdog: Watchd
 
 
 def _method(robot, name: str, where: str):
-    fn = getattr(robot, name, None)
+    try:
+        fn = getattr(robot, name, None)
+    except Exception:  # noqa: BLE001 - a hostile __getattr__ is a robot without the method
+        fn = None
     if not callable(fn):
         raise RobotFault(f"{where}: the robot ({type(robot).__name__}) has no {name}() method")
     return fn
 
 
 __all__ = ["ExecutionError", "InconsistentReadings", "Result", "RobotFault", "StepResult", "StepTimeout",
-           "checked_reading", "execute"]
+           "checked_reading", "execute", "safe_text"]

@@ -14,7 +14,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .interpreter import ExecutionError, RobotFault, execute
+from .interpreter import ExecutionError, RobotFault, execute, safe_text
 from .program import Program
 from .simulator import Simulator
 from .watchdog import DEFAULT_CALL_TIMEOUT, CallTimeout, Watchdog
@@ -122,13 +122,16 @@ def _new_robot(factory: Callable[[], object], watchdog: Watchdog, program: Progr
     except CallTimeout as e:
         raise RobotFault(f"the robot factory {name}() timed out: {e}") from None
     except Exception as e:  # noqa: BLE001 - a factory that fails is a fault of this run
-        raise RobotFault(f"the robot factory {name}() raised {type(e).__name__}: {e}") from e
+        raise RobotFault(f"the robot factory {name}() raised {type(e).__name__}: "
+                         f"{safe_text(e, str)}") from e
     needed = {"reach": "move", "squeeze": "squeeze", "push": "push"}[program.kind]
-    if not callable(getattr(robot, needed, None)):
-        text = repr(robot)
-        text = text if len(text) <= 60 else text[:57] + "..."
-        raise RobotFault(f"the robot factory {name}() returned {text} ({type(robot).__name__}), "
-                         f"not a robot: it has no {needed}() method")
+    try:
+        has_method = callable(getattr(robot, needed, None))
+    except Exception:  # noqa: BLE001 - a hostile __getattr__
+        has_method = False
+    if not has_method:
+        raise RobotFault(f"the robot factory {name}() returned {safe_text(robot, limit=60)} "
+                         f"({type(robot).__name__}), not a robot: it has no {needed}() method")
     return robot
 
 

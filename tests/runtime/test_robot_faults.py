@@ -83,6 +83,37 @@ def test_each_bad_move_is_a_robot_fault_naming_the_call(case):
         assert "robot.move(-1.5708, 0.1)" in str(info.value)
 
 
+class Unprintable(Exception):
+    def __str__(self):
+        raise RuntimeError("no text")
+
+
+class HostileReading(Reading):
+    @property
+    def position(self):
+        raise OSError("sensor unplugged")
+
+
+class Hostile:
+    def __getattr__(self, name):
+        raise RuntimeError(f"no {name} today")
+
+    def __repr__(self):
+        raise RuntimeError("no repr")
+
+
+def test_hostile_objects_are_faults_not_tracebacks():
+    with pytest.raises(RobotFault, match="cannot be shown"):
+        execute(reach_program(), Faulty(Unprintable()), dt=0.1)
+    with pytest.raises(RobotFault, match="the reading cannot be read: OSError: sensor unplugged"):
+        execute(reach_program(), Faulty(lambda r: HostileReading.__new__(HostileReading)), dt=0.1)
+    with pytest.raises(RobotFault, match="has no move"):
+        execute(reach_program(), Hostile(), dt=0.1)
+    summary = run_program(reach_program(), runs=2, robot_factory=Hostile, dt=0.1)
+    assert summary.runs == 2 and summary.successes == 0
+    assert "Hostile that cannot be shown" in summary.errors[0] and "no move() method" in summary.errors[0]
+
+
 def test_readings_of_numpy_numbers_and_bools_are_accepted():
     robot = Faulty(lambda r: Reading(np.array(r.position), np.bool_(r.moving)), at=2)
     assert execute(reach_program(), robot, dt=0.1).goal_certain
