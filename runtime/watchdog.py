@@ -61,7 +61,7 @@ class Watchdog:
     def _limit(self) -> tuple[float | None, str]:
         left = None if self.deadline is None else self.deadline - time.monotonic()
         if left is not None and (self.call_timeout is None or left < self.call_timeout):
-            return left, "the script's time limit"
+            return left, f"the script's time limit ({max(left, 0.0):.3g} s were left)"
         if self.call_timeout is None:
             return None, "no limit"
         return self.call_timeout, f"the call time limit of {self.call_timeout:g} s"
@@ -71,7 +71,7 @@ class Watchdog:
         if limit is None:
             return fn(*args)
         if limit <= 0:
-            raise CallTimeout(f"not called: {what} is used up")
+            raise CallTimeout("not called: the script's time limit is used up")
         if self._jobs is None:
             self._jobs = queue.SimpleQueue()
             threading.Thread(target=_serve, args=(self._jobs,), daemon=True,
@@ -81,7 +81,7 @@ class Watchdog:
         if not job.done.wait(limit):
             self._jobs.put(None)  # the worker stops once the abandoned call returns
             self._jobs = None
-            raise CallTimeout(f"no answer within {what} ({limit:.3g} s)")
+            raise CallTimeout(f"no answer within {what}")
         if job.error is not None:
             raise job.error
         return job.value
