@@ -123,3 +123,43 @@ def test_a_backslash_path_compiles_to_a_script_that_runs(tmp_path):
                           text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "SyntaxError" not in proc.stderr
+
+
+COMMENT_TEXT = st.text(alphabet=st.characters(blacklist_characters="\x00\n\r"), max_size=40)
+
+
+@given(COMMENT_TEXT, COMMENT_TEXT)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_fuzzed_comments_never_reach_the_script(tmp_path_factory, rectangle_task, reference_body,
+                                                before, after):
+    folder = tmp_path_factory.mktemp("c")
+    src = folder / "c.plan"
+    src.write_text(f"# {before}\n" + (EXAMPLES / "rectangle.plan").read_text() + f"\n# {after}",
+                   encoding="utf-8", errors="surrogatepass")
+    result = compile_file(str(src))
+    if not result.ok:  # e.g. a comment text the reader refuses as a file (not UTF-8)
+        assert all(d.code == "E001" for d in result.diagnostics if d.is_error)
+        return
+    text = render_script(result.tasks[0], str(src))
+    _check_script(text, result.tasks[0], str(src), reference_body)  # same code as without them
+
+
+@given(st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,15}", fullmatch=True))
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_fuzzed_task_names_give_a_clean_script_or_E220(rectangle_task, name):
+    from dataclasses import replace
+
+    from mplan.compiler.checks.tasknames import shadowing_reason
+    from mplan.compiler.lint import lint_text
+
+    text = (EXAMPLES / "rectangle.plan").read_text().replace("orient_block", name)
+    errors = [d.code for d in lint_text(text, "t.plan").diagnostics if d.is_error]
+    if shadowing_reason(name):
+        assert errors == ["E220"]
+        return
+    assert errors == [] or errors == ["E100"]  # a plan keyword used as a name is a syntax error
+    task = replace(rectangle_task, name=name, program=replace(rectangle_task.program, task=name))
+    tree = ast.parse(render_script(task, "x.plan"))
+    main_def = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "main")
+    call = main_def.body[0].value
+    assert [k.value.value for k in call.keywords if k.arg == "prog"] == [f"{name}.py"]
