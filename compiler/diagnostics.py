@@ -42,6 +42,8 @@ CODES: dict[str, Code] = {c.code: c for c in [
     Code("E208", _E, "scene lacks its bounds", "scene s { obstacle o box (0,0) (1,1) }"),
     Code("E209", _E, "part lacks its polygon", "part p { center (0, 0) }"),
     Code("E210", _E, "termination that cannot end on this goal", "task t { ... goal edge (0,0) (1,0)  terminate sense }"),
+    Code("E220", _E, "task name shadows a module the scripts import, or is a Python keyword",
+         "task numpy { squeeze p }"),
     Code("E300", _E, "angle without a unit", "control error 8"),
     Code("E301", _E, "negative friction coefficient", "friction -0.1"),
     Code("E302", _E, "friction angle not in [0, 90) deg", "friction angle 95 deg"),
