@@ -86,6 +86,13 @@ def grid_size(world: World) -> float:
     return 10.0 ** math.floor(math.log10(max(world.size, 1.0) * 1e-9))
 
 
+def is_degenerate_cone(world: World) -> bool:
+    """Whether the control cone is one ray for the arrangement: its two extreme rays part by
+    less than 1,000 snap-grid steps across the whole scene (theta = 0 exactly, or below about
+    1e-7 rad), so they cannot bound faces of their own."""
+    return 2.0 * world.control_error * world.size <= 1e3 * grid_size(world)
+
+
 def combine(polys=(), lines=(), points=()) -> BaseGeometry:
     """A single geometry: polygonal part, merged lines, points not already covered."""
     parts: list[BaseGeometry] = []
@@ -111,10 +118,16 @@ def _wrap(a):
 
 
 def _sector_meets(start, width, lo, hi, eps=1e-9):
-    """Does the CCW sector [start, start + width] meet the arc [lo, hi] in positive measure?"""
+    """Does the open CCW sector (start, start + width) meet the closed arc [lo, hi]?
+
+    A proper arc must overlap it by more than `eps` (sides along cast rays are exactly extreme
+    directions, rounded by up to eps); a single direction (lo == hi, a degenerate cone) must
+    lie inside it by more than eps: along a side it runs on the side's track, not in the face."""
     two_pi = 2 * math.pi
     a = (lo - start) % two_pi
     span = hi - lo
+    if span <= 0.0:
+        return eps < a < width - eps
     return a < width - eps or a + span > two_pi + eps
 
 
@@ -127,7 +140,9 @@ class Arrangement:
     """Cells of the ray arrangement for one command and the motion graph between them.
 
     Cells 0..F-1 are faces (`faces`), F..F+P-1 edge pieces (`pieces`: (edge index, LineString)),
-    then the free-space vertices (`world.vertices` order), then one goal sink.
+    then the free-space vertices (`world.vertices` order), then, for a degenerate cone only, the
+    tracks (`tracks`: segments along u inside free space, each one trajectory) and landings
+    (`landings`: points inside edges where a track ends), then one goal sink.
     """
 
     world: World
@@ -142,6 +157,8 @@ class Arrangement:
     stick: np.ndarray  # bool per cell: sticking possible (goal or not)
     n_rays: int = 0
     info: dict = field(default_factory=dict)
+    tracks: list[LineString] = field(default_factory=list)
+    landings: list[Point] = field(default_factory=list)
 
     @property
     def n_faces(self) -> int:
@@ -163,7 +180,11 @@ class Arrangement:
             return self.pieces[c - f][1]
         if c < f + p + self.n_vertices:
             return Point(self.world.vertices[c - f - p].point)
-        return EMPTY
+        c -= f + p + self.n_vertices
+        if c < len(self.tracks):
+            return self.tracks[c]
+        c -= len(self.tracks)
+        return self.landings[c] if c < len(self.landings) else EMPTY
 
     def geometry_of(self, mask: np.ndarray) -> tuple[list[Polygon], list[LineString], list[Point]]:
         f, p = self.n_faces, self.n_pieces
@@ -172,6 +193,10 @@ class Arrangement:
         lines = [self.pieces[i - f][1] for i in idx if f <= i < f + p]
         pts = [Point(self.world.vertices[i - f - p].point) for i in idx
                if f + p <= i < f + p + self.n_vertices]
+        t0 = f + p + self.n_vertices
+        l0 = t0 + len(self.tracks)
+        lines += [self.tracks[i - t0] for i in idx if t0 <= i < l0]
+        pts += [self.landings[i - l0] for i in idx if l0 <= i < l0 + len(self.landings)]
         return polys, lines, pts
 
     def forward_closure(self, seeds: np.ndarray) -> np.ndarray:
@@ -210,6 +235,24 @@ def _edge_arrays(world: World):
     B = np.array([e.b for e in edges], dtype=float).reshape(-1, 2)
     N = np.array([e.normal for e in edges], dtype=float).reshape(-1, 2)
     return A, B, N
+
+
+def _snap_vertex_landings(ends, j, s, A, B, tol) -> np.ndarray:
+    """Rays landing within 10 tol of an edge's end land on that vertex: move their ends onto it
+    exactly. Returns which rays land on a vertex (they reflect nowhere: the vertex casts its
+    own rays)."""
+    on = np.zeros(len(ends), bool)
+    hit = np.flatnonzero(j >= 0)
+    if len(hit) == 0:
+        return on
+    jj, ss = j[hit], s[hit]
+    length = np.hypot(*(B[jj] - A[jj]).T)
+    at_a = ss * length <= 10 * tol
+    at_b = ~at_a & ((1 - ss) * length <= 10 * tol)
+    ends[hit[at_a]] = A[jj[at_a]]
+    ends[hit[at_b]] = B[jj[at_b]]
+    on[hit[at_a | at_b]] = True
+    return on
 
 
 def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, tmin: float,
@@ -278,8 +321,12 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     tol = world.tolerance
     g = grid_size(world)
     sign = -1.0 if mode == "backward" else 1.0
-    dirs = np.array([[math.cos(u - theta), math.sin(u - theta)],
-                     [math.cos(u + theta), math.sin(u + theta)]]) * sign
+    degenerate = is_degenerate_cone(world)
+    gtheta = 0.0 if degenerate else theta  # the cone's half-angle for the cell geometry
+    dirs = np.array([[math.cos(u - gtheta), math.sin(u - gtheta)],
+                     [math.cos(u + gtheta), math.sin(u + gtheta)]]) * sign
+    if degenerate:
+        dirs = dirs[:1]
     A, B, N = _edge_arrays(world)
     edges = world.edges
     m = len(edges)
@@ -309,7 +356,7 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     crit.extend((p.x, p.y) for p in [*gpoints, *spoints])
     crit_arr = np.array(crit, dtype=float).reshape(-1, 2)
 
-    origins = np.repeat(crit_arr, 2, axis=0)
+    origins = np.repeat(crit_arr, len(dirs), axis=0)
     rdirs = np.tile(dirs, (len(crit_arr), 1))
     ext = 20.0 * g
     segs: list[np.ndarray] = []
@@ -323,6 +370,7 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
         t, j, s = _cast(origins, rdirs, A, B, tol, 2.0 * world.size)
         t = np.where(np.isfinite(t), t, 2.0 * world.size)
         ends = origins + rdirs * t[:, None]
+        on_vertex = _snap_vertex_landings(ends, j, s, A, B, tol)
         mids = origins + rdirs * (0.5 * t)[:, None]
         keep = shapely.intersects_xy(free, mids[:, 0], mids[:, 1])
         if first:
@@ -331,15 +379,16 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
             first = False
         else:
             starts_ = origins - rdirs * ext
-        seg = np.stack([starts_, ends + rdirs * ext], axis=1)[keep]
+        # past an edge by a few grid steps so that noding meets it; a ray ending on a vertex
+        # ends there exactly (overshooting would poke a sliver into free space)
+        tips = np.where(on_vertex[:, None], ends, ends + rdirs * ext)
+        seg = np.stack([starts_, tips], axis=1)[keep]
         segs.append(seg)
         # reflections: a ray landing inside an edge starts reversed/forward rays there
         new_o, new_d = [], []
-        for idx in np.flatnonzero(keep & (j >= 0)):
-            jj, ss = int(j[idx]), float(s[idx])
-            length = edges[jj].length
-            if ss * length <= 10 * tol or (1 - ss) * length <= 10 * tol:
-                continue  # lands on a vertex: the vertex casts its own rays
+        for idx in np.flatnonzero(keep & (j >= 0) & ~on_vertex):
+            jj = int(j[idx])
+            ss = float(s[idx])
             if mode == "backward" and sticking_edge[jj]:
                 continue  # the whole edge is bad (or goal): no change of D along it here
             h = ends[idx]
@@ -398,8 +447,8 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     # extreme direction of K) must stay one-way, so the angular slack grows for short sides.
     seglen = np.hypot(dvec[:, 0], dvec[:, 1])
     slack = 1e-7 + 8.0 * g / np.maximum(seglen, 1e-300)
-    exits = np.abs(_wrap(ang - u)) < math.pi / 2 + theta - slack
-    enters = np.abs(_wrap(ang + math.pi - u)) < math.pi / 2 + theta - slack
+    exits = np.abs(_wrap(ang - u)) < math.pi / 2 + gtheta - slack
+    enters = np.abs(_wrap(ang + math.pi - u)) < math.pi / 2 + gtheta - slack
 
     ik0 = np.rint(p0 / g).astype(np.int64)
     ik1 = np.rint(p1 / g).astype(np.int64)
@@ -436,7 +485,13 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     piece_edge = piece_edge_occ[mask_ok]
     npc = len(boundary_occ)
     nv = len(world.vertices)
-    sink = nf + npc + nv
+    vkey = {}
+    for vi, v in enumerate(world.vertices):
+        vkey[(int(round(v.point[0] / g)), int(round(v.point[1] / g)))] = vi
+    tracks = _find_tracks(noded, free, u, g, tree, vkey) if degenerate else _Tracks.none()
+    t0 = nf + npc + nv  # first track cell
+    l0 = t0 + len(tracks.lines)  # first landing cell
+    sink = l0 + len(tracks.landing_edge)
     ncell = sink + 1
     succ: list[list[int]] = [[] for _ in range(ncell)]
 
@@ -518,10 +573,9 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
         if v.incoming in last_piece and -1 in slide[v.incoming]:
             succ[cell].append(nf + last_piece[v.incoming])
 
+    _link_tracks(tracks, succ, nf, npc, t0, l0, vkey, piece_edge, pa2, pb2, slide, g)
+
     # vertices <-> faces through the face's sector at the vertex
-    vkey = {}
-    for vi, v in enumerate(world.vertices):
-        vkey[(int(round(v.point[0] / g)), int(round(v.point[1] / g)))] = vi
     vxs = np.array(sorted({k[0] for k in vkey}), dtype=np.int64)
     cand = np.flatnonzero(np.isin(ik0[:, 0], vxs))
     # previous segment of each segment within its ring (cyclic)
@@ -529,7 +583,7 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     ring_last = np.r_[ring_first[1:] - 1, len(seg_ring) - 1]
     prev = np.arange(len(seg_ring)) - 1
     prev[ring_first] = ring_last
-    lo, hi = u - theta, u + theta
+    lo, hi = u - gtheta, u + gtheta
     for sidx in cand:
         vi = vkey.get((int(ik0[sidx, 0]), int(ik0[sidx, 1])))
         if vi is None:
@@ -568,9 +622,9 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     if nv:
         for buf in (gl_buf, gp_buf):
             if not buf.is_empty:
-                goal_mask[nf + npc:sink] |= shapely.intersects_xy(buf, vp[:, 0], vp[:, 1])
+                goal_mask[nf + npc:t0] |= shapely.intersects_xy(buf, vp[:, 0], vp[:, 1])
         for p in gpoints:
-            goal_mask[nf + npc:sink] |= np.hypot(vp[:, 0] - p.x, vp[:, 1] - p.y) <= 10 * tol
+            goal_mask[nf + npc:t0] |= np.hypot(vp[:, 0] - p.x, vp[:, 1] - p.y) <= 10 * tol
 
     if spolys and nf:
         sp = shapely.union_all(spolys)
@@ -579,13 +633,13 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
         if npc:
             start_mask[nf:nf + npc] |= shapely.intersects_xy(spb, pm[:, 0], pm[:, 1])
         if nv:
-            start_mask[nf + npc:sink] |= shapely.intersects_xy(spb, vp[:, 0], vp[:, 1])
+            start_mask[nf + npc:t0] |= shapely.intersects_xy(spb, vp[:, 0], vp[:, 1])
     if slines:
         sb_ = start_lines_geom.buffer(10 * tol)
         if npc:
             start_mask[nf:nf + npc] |= shapely.intersects_xy(sb_, pm[:, 0], pm[:, 1])
         if nv:
-            start_mask[nf + npc:sink] |= shapely.intersects_xy(sb_, vp[:, 0], vp[:, 1])
+            start_mask[nf + npc:t0] |= shapely.intersects_xy(sb_, vp[:, 0], vp[:, 1])
         # start segments inside free space: the faces they move into
         for occ in np.flatnonzero(on_start_line & (counts[seg_id] == 2)):
             if enters[occ]:
@@ -603,18 +657,137 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     if extra_start_points:
         # points off the vertices: the cells (pieces, or faces in the cone K) they start in
         for p in extra_start_points:
-            _mark_point_start(p, u, theta, nf, pieces, faces, start_mask, p0, p1, seg_face,
+            _mark_point_start(p, u, gtheta, nf, pieces, faces, start_mask, p0, p1, seg_face,
                               face_left, seg_ring, g, tol)
+
+    if len(tracks.lines):
+        _label_tracks(tracks, t0, l0, goal_mask, start_mask, goal_poly_geom, gl_buf, gp_buf,
+                      gpoints, (spolys, slines, spoints), tol)
 
     stick = np.zeros(ncell, bool)
     for k, (jj, _) in enumerate(pieces):
         stick[nf + k] = sticking_edge[jj]
     for vi, v in enumerate(world.vertices):
         stick[nf + npc + vi] = mech.can_stick_at_vertex(world, v, u, theta, alpha)
+    stick[l0:sink] = sticking_edge[tracks.landing_edge]
     bad = stick & ~goal_mask
 
+    info = {"rays": n_rays, "faces": nf, "pieces": npc}
+    if degenerate:
+        info["tracks"] = len(tracks.lines)
     return Arrangement(world, u, list(faces), pieces, nv, succ, goal_mask, start_mask, bad,
-                       stick, n_rays, {"rays": n_rays, "faces": nf, "pieces": npc})
+                       stick, n_rays, info, tracks.lines, tracks.landings)
+
+
+# --------------------------------------------------------------------------------------------
+# Tracks: the one-dimensional cells of a degenerate cone (theta = 0)
+#
+# With one direction the trajectory from a point in free space is a segment along u, not a
+# face: the cast rays (and the rays of start points, which polygonize drops as dangles) are
+# cells of their own. A track leads to the next track along the same line, to the world vertex
+# or the edge point (a landing) at its end; a vertex whose free sector contains u leaves along
+# its own track; a landing sticks or slides into the edge piece on its slide side.
+
+
+@dataclass
+class _Tracks:
+    lines: list[LineString]  # oriented along u
+    up: list[tuple[int, int]]  # grid keys of the upstream and downstream ends
+    down: list[tuple[int, int]]
+    up_xy: np.ndarray
+    mid_xy: np.ndarray
+    landings: list[Point]
+    landing_key: list[tuple[int, int]]
+    landing_edge: np.ndarray  # edge index per landing
+
+    @staticmethod
+    def none() -> _Tracks:
+        z = np.zeros((0, 2))
+        return _Tracks([], [], [], z, z, [], [], np.zeros(0, dtype=np.int64))
+
+
+def _find_tracks(noded, free, u, g, edge_tree, vkey) -> _Tracks:
+    coords, part = shapely.get_coordinates(shapely.get_parts(noded), return_index=True)
+    same = np.flatnonzero(part[:-1] == part[1:])
+    a, b = coords[same], coords[same + 1]
+    d = b - a
+    ux, uy = math.cos(u), math.sin(u)
+    along = d[:, 0] * ux + d[:, 1] * uy
+    across = np.abs(d[:, 0] * uy - d[:, 1] * ux)
+    cand = np.flatnonzero((np.abs(along) > 2 * g) & (across <= 2 * g))
+    a, b = a[cand], b[cand]
+    flip = along[cand] < 0
+    a, b = np.where(flip[:, None], b, a), np.where(flip[:, None], a, b)
+    mid = 0.5 * (a + b)
+    inside = shapely.contains_xy(free, mid[:, 0], mid[:, 1])
+    inside &= shapely.distance(free.boundary, shapely.points(mid)) > 4 * g
+    a, b, mid = a[inside], b[inside], mid[inside]
+    up = [tuple(k) for k in np.rint(a / g).astype(np.int64).tolist()]
+    down = [tuple(k) for k in np.rint(b / g).astype(np.int64).tolist()]
+    ups = set(up)
+    land_key, land_xy = [], []
+    for k, xy in zip(down, b, strict=True):
+        if k not in ups and k not in vkey and k not in land_key:
+            land_key.append(k)
+            land_xy.append(xy)
+    landings = [Point(xy) for xy in land_xy]
+    edge = np.zeros(len(landings), dtype=np.int64)
+    if landings:
+        (qi, ti), dist = edge_tree.query_nearest(landings, return_distance=True,
+                                                 all_matches=False)
+        edge[qi] = ti
+        if np.any(np.asarray(dist) > 1e3 * g):  # pragma: no cover - rays end on edges
+            raise RuntimeError("a track of the arrangement ends off the free-space boundary")
+    lines = [LineString([p, q]) for p, q in zip(a, b, strict=True)]
+    return _Tracks(lines, up, down, a, mid, landings, land_key, edge)
+
+
+def _link_tracks(tr: _Tracks, succ, nf, npc, t0, l0, vkey, piece_edge, pa2, pb2, slide, g):
+    if not tr.lines:
+        return
+    starting: dict[tuple[int, int], list[int]] = {}
+    for i, k in enumerate(tr.up):
+        starting.setdefault(k, []).append(t0 + i)
+    landing = {k: l0 + i for i, k in enumerate(tr.landing_key)}
+    for i, k in enumerate(tr.down):
+        nxt = starting.get(k) or ([nf + npc + vkey[k]] if k in vkey else [landing[k]])
+        succ[t0 + i].extend(nxt)
+    for k, vi in vkey.items():
+        succ[nf + npc + vi].extend(starting.get(k, ()))
+    a_key = {(int(e), tuple(k)): nf + i for i, (e, k) in
+             enumerate(zip(piece_edge, np.rint(pa2 / g).astype(np.int64).tolist(), strict=True))}
+    b_key = {(int(e), tuple(k)): nf + i for i, (e, k) in
+             enumerate(zip(piece_edge, np.rint(pb2 / g).astype(np.int64).tolist(), strict=True))}
+    for i, (k, e) in enumerate(zip(tr.landing_key, tr.landing_edge.tolist(), strict=True)):
+        if 1 in slide[e] and (e, k) in a_key:
+            succ[l0 + i].append(a_key[(e, k)])
+        if -1 in slide[e] and (e, k) in b_key:
+            succ[l0 + i].append(b_key[(e, k)])
+
+
+def _label_tracks(tr: _Tracks, t0, l0, goal_mask, start_mask, goal_poly, gl_buf, gp_buf,
+                  gpoints, start_parts, tol):
+    """Goal and start labels of the tracks (by their midpoints; a track also starts where its
+    upstream end lies in the start set) and of the landings."""
+    nt, nl = len(tr.lines), len(tr.landings)
+    mx, my = tr.mid_xy[:, 0], tr.mid_xy[:, 1]
+    lxy = np.array([(p.x, p.y) for p in tr.landings]).reshape(-1, 2)
+    if not goal_poly.is_empty:
+        goal_mask[t0:t0 + nt] |= shapely.intersects_xy(goal_poly, mx, my)
+    for buf in (gl_buf, gp_buf):
+        if not buf.is_empty and nl:
+            goal_mask[l0:l0 + nl] |= shapely.intersects_xy(buf, lxy[:, 0], lxy[:, 1])
+    for p in gpoints:
+        goal_mask[l0:l0 + nl] |= np.hypot(lxy[:, 0] - p.x, lxy[:, 1] - p.y) <= 10 * tol
+    spolys, slines, spoints = start_parts
+    parts = [*spolys, *slines, *spoints]
+    if not parts:
+        return
+    sbuf = shapely.union_all(parts).buffer(10 * tol)
+    start_mask[t0:t0 + nt] |= shapely.intersects_xy(sbuf, mx, my)
+    start_mask[t0:t0 + nt] |= shapely.intersects_xy(sbuf, tr.up_xy[:, 0], tr.up_xy[:, 1])
+    if nl:
+        start_mask[l0:l0 + nl] |= shapely.intersects_xy(sbuf, lxy[:, 0], lxy[:, 1])
 
 
 def _mark_point_start(p, u, theta, nf, pieces, faces, start_mask, p0, p1, seg_face, face_left,
@@ -628,6 +801,8 @@ def _mark_point_start(p, u, theta, nf, pieces, faces, start_mask, p0, p1, seg_fa
     ik0 = np.rint(p0 / g).astype(np.int64)
     at = np.flatnonzero(np.all(ik0 == key, axis=1))
     if len(at) == 0:
+        if theta == 0.0:
+            return  # a point inside a face moves along its own track only (a degenerate cone)
         for fi, f in enumerate(faces):
             if f.covers(p):
                 start_mask[fi] = True
