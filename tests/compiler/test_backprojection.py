@@ -5,7 +5,9 @@ import math
 import numpy as np
 import pytest
 from chamfer_scene import DEG, chamfer
-from shapely.geometry import LineString, MultiLineString, Point, box
+import shapely
+from shapely import affinity
+from shapely.geometry import LineString, MultiLineString, Point, Polygon, box
 
 from mplan.compiler.solvers.backprojection import Backprojection, strong_backprojection
 from mplan.runtime.compliant import advance, can_stick_at, locate_contact
@@ -14,8 +16,6 @@ from mplan.runtime.world import World
 DOWN = -math.pi / 2
 
 CHAMFER_GOAL = LineString([(44, 5), (56, 5)])
-
-
 
 
 def hole(mu, theta, w=20.0, h=30.0):
@@ -130,9 +130,10 @@ def brute_force_can_fail(world, goal, u, p, *, hold=2.5, max_states=60000):
     return False
 
 
+@pytest.mark.parametrize("theta_deg", [8, 0])
 @pytest.mark.parametrize("direction_deg", [270, 285, 300, 315])
-def test_brute_force_agrees_with_sb_membership(direction_deg):
-    w = chamfer()
+def test_brute_force_agrees_with_sb_membership(direction_deg, theta_deg):
+    w = chamfer(theta=theta_deg * DEG)
     u = direction_deg * DEG
     sb = strong_backprojection(w, CHAMFER_GOAL, u)
     rng = np.random.default_rng(direction_deg)
@@ -174,10 +175,11 @@ CLUTTER = (
 )
 
 
+@pytest.mark.parametrize("theta_deg", [6, 0])
 @pytest.mark.parametrize("direction_deg,mu", [(270, 0.0), (280, 0.1), (260, 0.3)])
-def test_brute_force_in_a_cluttered_scene(direction_deg, mu):
+def test_brute_force_in_a_cluttered_scene(direction_deg, mu, theta_deg):
     """Several obstacles: shadows, bending around vertices and wall reflections."""
-    w = World((0, 0, 100, 100), CLUTTER, mu, 6 * DEG, 0.0)
+    w = World((0, 0, 100, 100), CLUTTER, mu, theta_deg * DEG, 0.0)
     goal = LineString([(25, 0), (70, 0)])
     u = direction_deg * DEG
     sb = strong_backprojection(w, goal, u)
@@ -195,3 +197,59 @@ def test_brute_force_in_a_cluttered_scene(direction_deg, mu):
         assert not brute_force_can_fail(w, goal, u, p), (p, "in SB")
     for p in outs[:15]:
         assert brute_force_can_fail(w, goal, u, p), (p, "not in SB")
+
+
+# --------------------------------------------------------------------------------------------
+# A degenerate cone: no control error, the two extreme rays coincide (and run along walls)
+
+SQUARE = (("left", ((0, 0), (45, 0), (45, 30), (0, 30))),
+          ("right", ((55, 0), (100, 0), (100, 30), (55, 30))),
+          ("floor", ((45, 0), (55, 0), (55, 10), (45, 10))))
+SQUARE_GOAL = LineString([(45, 10), (55, 10)])
+
+
+def square_hole(theta=0.0, mu=0.1):
+    return World((0, 0, 100, 80), SQUARE, mu, theta, 0.0)
+
+
+@pytest.mark.parametrize("theta_deg", [0.0, 1e-6])
+def test_straight_down_without_control_error_is_the_column_above_the_hole(theta_deg):
+    sb = strong_backprojection(square_hole(theta_deg * DEG), SQUARE_GOAL, DOWN)
+    # every point with 45 < x < 55 falls straight onto the floor of the hole, every other
+    # point onto a block top (where it sticks: mu > 0)
+    assert sb.region.symmetric_difference(box(45, 10, 55, 80)).area == pytest.approx(0, abs=1e-9)
+    assert sb.contains(Point(50, 50))
+    assert not sb.geometry.covers(Point(44.9, 50)) and not sb.geometry.covers(Point(55.1, 50))
+
+
+@pytest.mark.parametrize("theta_deg", [0.0, 1e-6])
+def test_chamfered_hole_without_control_error_closed_form(theta_deg):
+    """x in (40, 60) falls into the hole (the chamfers are steeper than the friction cone,
+    21.8 deg > 5.7 deg from the vertical, so the robot slides down them); elsewhere onto a
+    block top."""
+    sb = strong_backprojection(chamfer(theta=theta_deg * DEG), CHAMFER_GOAL, DOWN)
+    expected = Polygon([(40, 80), (40, 30), (44, 20), (44, 5), (56, 5), (56, 20), (60, 30),
+                        (60, 80)])
+    assert sb.region.area == pytest.approx(20 * 50 + 12 * 15 + (12 + 20) / 2 * 10)
+    assert sb.region.symmetric_difference(expected).area == pytest.approx(0, abs=1e-9)
+
+
+def mirror(g, x=50.0):
+    return affinity.scale(g, -1, 1, origin=(x, 0))
+
+
+@pytest.mark.parametrize("theta_deg", [0, 1e-6, 1, 10])
+@pytest.mark.parametrize("scene", ["square", "chamfer"])
+def test_mirror_symmetric_scene_has_a_mirror_symmetric_sb(scene, theta_deg):
+    th = theta_deg * DEG
+    w, goal = (square_hole(th), SQUARE_GOAL) if scene == "square" else (chamfer(theta=th),
+                                                                        CHAMFER_GOAL)
+    sb = strong_backprojection(w, goal, DOWN)
+    assert not sb.region.is_empty
+    assert sb.region.symmetric_difference(mirror(sb.region)).area < 1e-9
+    assert shapely.hausdorff_distance(sb.geometry, mirror(sb.geometry)) < 1e-6
+    # mirrored commands give mirrored backprojections
+    for deg in (280, 300):
+        a = strong_backprojection(w, goal, deg * DEG)
+        b = strong_backprojection(w, goal, (540 - deg) * DEG)
+        assert a.region.symmetric_difference(mirror(b.region)).area < 1e-9
