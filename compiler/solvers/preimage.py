@@ -107,8 +107,10 @@ def _where(world: World, geom: BaseGeometry) -> list[str]:
             e1, e2 = world.edges[v.incoming], world.edges[v.outgoing]
             names = sorted({repr(e.obstacle) if e.obstacle else "the bounds" for e in (e1, e2)})
             out.append(f"the corner {_pt(v.point)} ({' / '.join(n.strip(chr(39)) if n != 'the bounds' else n for n in names)})")
-        else:
-            out.append(f"the point {_pt((p.x, p.y))}")
+        else:  # a landing inside an edge (no control error): name the edge
+            best = min(world.edges, key=lambda e: e.segment().distance(p))
+            out.append(describe_edge(world, best) if best.segment().distance(p) <= tol
+                       else f"the point {_pt((p.x, p.y))}")
     return out
 
 

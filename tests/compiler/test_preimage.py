@@ -154,3 +154,83 @@ def test_start_inside_sb_needs_one_step():
 def test_bad_termination_argument():
     with pytest.raises(ValueError):
         plan_reach(chamfer(), START, GOAL, directions_rad=DIRS, max_steps=1, termination="x")
+
+
+# --------------------------------------------------------------------------------------------
+# No control error (a degenerate cone): one trajectory per start point
+
+SQUARE = (("left", ((0, 0), (45, 0), (45, 30), (0, 30))),
+          ("right", ((55, 0), (100, 0), (100, 30), (55, 30))),
+          ("floor", ((45, 0), (55, 0), (55, 10), (45, 10))))
+SQUARE_FLOOR = LineString([(45, 10), (55, 10)])
+
+
+def square_hole(theta=0.0):
+    return World((0, 0, 100, 80), SQUARE, 0.1, theta, 0.0)
+
+
+def simulated_ends(w, start_points, u, nature="adversarial"):
+    import numpy as np
+
+    from mplan.runtime.compliant import simulate
+    res = simulate(w, np.array(start_points, dtype=float), u, nature=nature, rng=0)
+    return [Point(p) for p, stuck in zip(res.final_positions, res.stuck, strict=True) if stuck]
+
+
+@pytest.mark.parametrize("theta_deg", [0.0, 1e-6])
+def test_straight_down_into_the_square_hole_without_control_error(theta_deg):
+    w = square_hole(theta_deg * DEG)
+    plan = plan_reach(w, Point(50, 50), SQUARE_FLOOR, directions_rad=[270 * DEG], max_steps=1)
+    assert len(plan.steps) == 1 and plan.steps[0].termination == "stick"
+    # the one trajectory lands at (50, 10) and stops there: that is the whole stick set
+    assert plan.steps[0].terminal_set.distance(Point(50, 10)) < 1e-9
+    assert plan.steps[0].terminal_set.hausdorff_distance(Point(50, 10)) < 1e-9
+    assert all(p.distance(Point(50, 10)) < 1e-6 for p in simulated_ends(w, [(50, 50)],
+                                                                         270 * DEG))
+
+
+@pytest.mark.parametrize("start,corner", [((45, 50), (45, 30)), ((55, 60), (55, 30))])
+def test_a_start_point_on_a_corner_track_sticks_at_the_corner(start, corner):
+    """A point straight above a block corner falls onto the corner (where it sticks): the
+    forward projection follows that one track, not the faces on either side (exactly at the
+    corner it may also slide down the wall below it, parallel to u, to the floor's corner)."""
+    w = square_hole()
+    T = stick_set(w, Point(start), 270 * DEG)
+    assert T.distance(Point(corner)) < 1e-9
+    assert T.difference(Point(corner).buffer(1e-6)).difference(SQUARE_FLOOR.boundary.buffer(
+        1e-6)).is_empty  # nothing of the block tops or the floor's inside
+    assert [p.distance(Point(corner)) < 1e-6 for p in simulated_ends(w, [start], 270 * DEG)] \
+        == [True]
+    with pytest.raises(NoPlan):
+        plan_reach(w, Point(start), SQUARE_FLOOR, directions_rad=[270 * DEG], max_steps=1)
+
+
+def named_edges(w, msg):
+    from mplan.compiler.solvers.preimage import describe_edge
+    return [e for e in w.edges if describe_edge(w, e) in msg]
+
+
+@pytest.mark.parametrize("case", ["point", "box", "chamfer-box"])
+def test_the_no_plan_reason_names_an_edge_the_start_set_really_sticks_on(case):
+    """The reason "points of the start region can stick on E under every candidate direction"
+    is checked by simulation: under each candidate, some start point ends stuck on E."""
+    import numpy as np
+    dirs = [270 * DEG, 265 * DEG]
+    if case == "point":  # falls onto the floor of the hole, the goal is a block top
+        w, start, goal = square_hole(), Point(50, 50), LineString([(55, 30), (100, 30)])
+        pts = [(50, 50)]
+    elif case == "box":
+        w, start, goal = square_hole(), box(46, 40, 70, 50), SQUARE_FLOOR
+        pts = [(x, 45) for x in np.linspace(46, 70, 49)]
+    else:
+        w, start, goal = chamfer(theta=0.0), START, GOAL
+        pts = [(x, 46) for x in np.linspace(30, 70, 81)]
+    with pytest.raises(NoPlan) as exc:
+        plan_reach(w, start, goal, directions_rad=dirs, max_steps=1)
+    msg = str(exc.value)
+    assert "under every candidate direction" in msg
+    named = named_edges(w, msg.split("under every candidate direction")[0])
+    assert len(named) == 1, msg
+    edge = named[0].segment()
+    for u in dirs:
+        assert any(edge.distance(p) < 1e-6 for p in simulated_ends(w, pts, u)), (u, msg)
