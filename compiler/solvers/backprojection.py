@@ -46,8 +46,15 @@ from shapely.geometry.base import BaseGeometry
 from mplan.runtime import mechanics as mech
 from mplan.runtime.world import World
 
-#: Safety cap on the number of cast rays (reflections included).
-MAX_RAYS = 400_000
+#: Work budget of one arrangement (docs/preimage.md): rays cast (reflections included) per
+#: critical ray, with a floor for small scenes (ordinary scenes cast 1 to 3 per critical ray);
+#: rounds of reflections (a control error near 90 deg bounces rays about 1 / (90 deg - theta)
+#: times); noded segments per free-space edge, with a floor.
+RAYS_PER_CRITICAL_RAY = 50
+MIN_RAY_BUDGET = 2_000
+MAX_RAY_ROUNDS = 200
+SEGMENTS_PER_EDGE = 100
+MIN_SEGMENT_BUDGET = 100_000
 
 EMPTY = GeometryCollection()
 
@@ -255,6 +262,93 @@ def _snap_vertex_landings(ends, j, s, A, B, tol) -> np.ndarray:
     return on
 
 
+class ArrangementTooLarge(Exception):
+    """One arrangement exceeds its work budget; the message says which and by how much."""
+
+    def __init__(self, u: float, mode: str, what: str):
+        self.u, self.mode = u, mode
+        kind = "strong backprojection" if mode == "backward" else "forward projection"
+        super().__init__(f"the {kind} under {math.degrees(u):g} deg {what}")
+
+
+def ray_budget(n_critical_rays: int) -> int:
+    """Most rays (reflections included) one arrangement may cast."""
+    return max(MIN_RAY_BUDGET, RAYS_PER_CRITICAL_RAY * n_critical_rays)
+
+
+def segment_budget(n_edges: int) -> int:
+    """Most noded segments one arrangement may have."""
+    return max(MIN_SEGMENT_BUDGET, SEGMENTS_PER_EDGE * n_edges)
+
+
+def _cast_rays(world, free, crit_arr, dirs, mode, sticking_edge, gl_hit, u):
+    """Cast the critical rays and, round by round, their reflections: (segments, rays, rounds).
+
+    Raises ArrangementTooLarge past `ray_budget` (rays at nearly right angles to u bounce
+    between walls about 1 / (90 deg - theta) times)."""
+    A, B, N = _edge_arrays(world)
+    tol, g = world.tolerance, grid_size(world)
+    origins = np.repeat(crit_arr, len(dirs), axis=0)
+    rdirs = np.tile(dirs, (len(crit_arr), 1))
+    ext = 20.0 * g
+    segs: list[np.ndarray] = []
+    seen_hits: set[tuple[int, int]] = set()
+    n_rays = 0
+    first = True
+    budget = ray_budget(len(origins))
+    rounds = 0
+    while len(origins):
+        n_rays += len(origins)
+        rounds += 1
+        if n_rays > budget or rounds > MAX_RAY_ROUNDS:
+            over = f"more than {budget} rays" if n_rays > budget else \
+                f"more than {MAX_RAY_ROUNDS} rounds of reflections"
+            raise ArrangementTooLarge(
+                u, mode, f"needs {over} ({n_rays} rays cast in {rounds} rounds; its budget: "
+                f"{budget} rays, {RAYS_PER_CRITICAL_RAY} per critical ray or at least "
+                f"{MIN_RAY_BUDGET}, and {MAX_RAY_ROUNDS} rounds)")
+        t, j, s = _cast(origins, rdirs, A, B, tol, 2.0 * world.size)
+        t = np.where(np.isfinite(t), t, 2.0 * world.size)
+        ends = origins + rdirs * t[:, None]
+        on_vertex = _snap_vertex_landings(ends, j, s, A, B, tol)
+        mids = origins + rdirs * (0.5 * t)[:, None]
+        keep = shapely.intersects_xy(free, mids[:, 0], mids[:, 1])
+        if first:
+            # rays of critical points leave from the point itself
+            starts_ = origins
+            first = False
+        else:
+            starts_ = origins - rdirs * ext
+        # past an edge by a few grid steps so that noding meets it; a ray ending on a vertex
+        # ends there exactly (overshooting would poke a sliver into free space)
+        tips = np.where(on_vertex[:, None], ends, ends + rdirs * ext)
+        seg = np.stack([starts_, tips], axis=1)[keep]
+        segs.append(seg)
+        # reflections: a ray landing inside an edge starts reversed/forward rays there
+        new_o, new_d = [], []
+        for idx in np.flatnonzero(keep & (j >= 0) & ~on_vertex):
+            jj = int(j[idx])
+            ss = float(s[idx])
+            if mode == "backward" and sticking_edge[jj]:
+                continue  # the whole edge is bad (or goal): no change of D along it here
+            h = ends[idx]
+            if mode == "backward" and not gl_hit.is_empty and \
+                    shapely.intersects_xy(gl_hit, h[0], h[1]):
+                continue
+            key = (jj, int(round(ss * 1e9)))
+            if key in seen_hits:
+                continue
+            seen_hits.add(key)
+            for w in dirs:
+                if w[0] * N[jj, 0] + w[1] * N[jj, 1] > 1e-9:
+                    new_o.append(h)
+                    new_d.append(w)
+        origins = np.array(new_o, dtype=float).reshape(-1, 2)
+        rdirs = np.array(new_d, dtype=float).reshape(-1, 2)
+    ray_segs = np.concatenate(segs) if segs else np.zeros((0, 2, 2))
+    return ray_segs, n_rays, rounds
+
+
 def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, tmin: float,
           length: float):
     """First edge hit (tmin < t <= length) of each ray: (t, edge index, edge parameter s).
@@ -356,56 +450,8 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     crit.extend((p.x, p.y) for p in [*gpoints, *spoints])
     crit_arr = np.array(crit, dtype=float).reshape(-1, 2)
 
-    origins = np.repeat(crit_arr, len(dirs), axis=0)
-    rdirs = np.tile(dirs, (len(crit_arr), 1))
-    ext = 20.0 * g
-    segs: list[np.ndarray] = []
-    seen_hits: set[tuple[int, int]] = set()
-    n_rays = 0
-    first = True
-    while len(origins):
-        n_rays += len(origins)
-        if n_rays > MAX_RAYS:
-            raise RuntimeError(f"backprojection arrangement exceeded {MAX_RAYS} rays")
-        t, j, s = _cast(origins, rdirs, A, B, tol, 2.0 * world.size)
-        t = np.where(np.isfinite(t), t, 2.0 * world.size)
-        ends = origins + rdirs * t[:, None]
-        on_vertex = _snap_vertex_landings(ends, j, s, A, B, tol)
-        mids = origins + rdirs * (0.5 * t)[:, None]
-        keep = shapely.intersects_xy(free, mids[:, 0], mids[:, 1])
-        if first:
-            # rays of critical points leave from the point itself
-            starts_ = origins
-            first = False
-        else:
-            starts_ = origins - rdirs * ext
-        # past an edge by a few grid steps so that noding meets it; a ray ending on a vertex
-        # ends there exactly (overshooting would poke a sliver into free space)
-        tips = np.where(on_vertex[:, None], ends, ends + rdirs * ext)
-        seg = np.stack([starts_, tips], axis=1)[keep]
-        segs.append(seg)
-        # reflections: a ray landing inside an edge starts reversed/forward rays there
-        new_o, new_d = [], []
-        for idx in np.flatnonzero(keep & (j >= 0) & ~on_vertex):
-            jj = int(j[idx])
-            ss = float(s[idx])
-            if mode == "backward" and sticking_edge[jj]:
-                continue  # the whole edge is bad (or goal): no change of D along it here
-            h = ends[idx]
-            if mode == "backward" and not gl_hit.is_empty and \
-                    shapely.intersects_xy(gl_hit, h[0], h[1]):
-                continue
-            key = (jj, int(round(ss * 1e9)))
-            if key in seen_hits:
-                continue
-            seen_hits.add(key)
-            for w in dirs:
-                if w[0] * N[jj, 0] + w[1] * N[jj, 1] > 1e-9:
-                    new_o.append(h)
-                    new_d.append(w)
-        origins = np.array(new_o, dtype=float).reshape(-1, 2)
-        rdirs = np.array(new_d, dtype=float).reshape(-1, 2)
-    ray_segs = np.concatenate(segs) if segs else np.zeros((0, 2, 2))
+    ray_segs, n_rays, rounds = _cast_rays(world, free, crit_arr, dirs, mode, sticking_edge,
+                                          gl_hit, u)
 
     linework = [free.boundary]
     if len(ray_segs):
@@ -415,7 +461,12 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     linework.extend(slines)
     linework.extend(p.boundary for p in spolys)
     noded = shapely.unary_union(linework, grid_size=g)
-    faces_all = np.array(shapely.get_parts(shapely.polygonize(shapely.get_parts(noded))))
+    noded_parts = shapely.get_parts(noded)
+    if len(noded_parts) > segment_budget(m):
+        raise ArrangementTooLarge(u, mode, f"has {len(noded_parts)} segments (its budget: "
+                                           f"{segment_budget(m)}, {SEGMENTS_PER_EDGE} per edge "
+                                           f"or at least {MIN_SEGMENT_BUDGET})")
+    faces_all = np.array(shapely.get_parts(shapely.polygonize(noded_parts)))
     if len(faces_all):
         reps = shapely.point_on_surface(faces_all)
         rx, ry = shapely.get_x(reps), shapely.get_y(reps)
@@ -672,7 +723,8 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     stick[l0:sink] = sticking_edge[tracks.landing_edge]
     bad = stick & ~goal_mask
 
-    info = {"rays": n_rays, "faces": nf, "pieces": npc}
+    info = {"rays": n_rays, "ray_rounds": rounds, "segments": len(noded_parts), "faces": nf,
+            "pieces": npc}
     if degenerate:
         info["tracks"] = len(tracks.lines)
     return Arrangement(world, u, list(faces), pieces, nv, succ, goal_mask, start_mask, bad,
@@ -886,5 +938,5 @@ def strong_backprojection(world: World, goal: BaseGeometry, u: float) -> Backpro
                           {**arr.info, "cells": arr.n_cells, "bad_cells": int(dmask.sum())})
 
 
-__all__ = ["Arrangement", "Backprojection", "build_arrangement", "combine", "split_geometry",
+__all__ = ["Arrangement", "ArrangementTooLarge", "Backprojection", "build_arrangement", "combine", "split_geometry",
            "strong_backprojection", "grid_size"]

@@ -33,16 +33,38 @@ from shapely.geometry.base import BaseGeometry
 from mplan.runtime.mechanics import possible_slide_directions
 from mplan.runtime.world import World
 
-from .backprojection import EMPTY, grid_size, split_geometry, strong_backprojection
+from .backprojection import (
+    EMPTY,
+    ArrangementTooLarge,
+    grid_size,
+    split_geometry,
+    strong_backprojection,
+)
 from .forward import forward_projection
 
-__all__ = ["MoveStep", "NoPlan", "ReachPlan", "plan_reach", "describe_edge", "sense_trigger",
-           "TERMINATIONS"]
+__all__ = ["MoveStep", "NoPlan", "PlanningBudgetExceeded", "ReachPlan", "plan_reach",
+           "describe_edge", "sense_trigger", "TERMINATIONS", "MAX_DIRECTIONS",
+           "task_work_budget"]
 
 TERMINATIONS = ("auto", "stick", "sense")
 
 #: Limit on the number of distinct start sets explored per BFS level.
 MAX_NODES_PER_LEVEL = 400
+
+#: Most candidate directions a reach task may have (every 0.5 deg; lint warns past it, W711).
+MAX_DIRECTIONS = 720
+
+#: Work budget of one task (docs/preimage.md): the noded segments of every arrangement the
+#: planner builds, plus ARRANGEMENT_OVERHEAD per arrangement, may add up to TASK_WORK_BASE plus
+#: TASK_WORK_PER_EDGE per free-space edge. A unit costs about 20-30 us on a 2-core laptop: about
+#: 4 s for a small scene, 15 s for 1,000 edges.
+TASK_WORK_BASE = 150_000
+TASK_WORK_PER_EDGE = 500
+ARRANGEMENT_OVERHEAD = 150
+
+
+def task_work_budget(world: World) -> int:
+    return TASK_WORK_BASE + TASK_WORK_PER_EDGE * len(world.edges)
 
 
 @dataclass(frozen=True)
@@ -64,6 +86,10 @@ class ReachPlan:
 
 class NoPlan(Exception):
     """No plan within the step limit; the message says why in terms of the scene."""
+
+
+class PlanningBudgetExceeded(NoPlan):
+    """Planning stopped at a work budget; the message names the budget and the likely cause."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -155,18 +181,36 @@ class _Planner:
         self._sb: dict = {}
         self._both_way: dict = {}
         self.failures: list[tuple[float, str, str]] = []  # (u, kind, detail) at depth 1
+        self.work = 0  # arrangement segments so far, against the task's work budget
+        self.budget = task_work_budget(world)
+        self.largest = 0  # segments of the largest arrangement
+        self.depth = 1
 
     def fp(self, S, skey, u):
         k = (skey, u)
         if k not in self._fp:
-            self._fp[k] = forward_projection(self.world, S, u)
+            self._fp[k] = self._charged(forward_projection, S, u)
         return self._fp[k]
 
     def sb(self, G, gkey, u):
         k = (gkey, u)
         if k not in self._sb:
-            self._sb[k] = strong_backprojection(self.world, G, u)
+            self._sb[k] = self._charged(strong_backprojection, G, u)
         return self._sb[k]
+
+    def _charged(self, project, geom, u):
+        """One projection, charged to the task's work budget (NoPlan past it)."""
+        if self.work > self.budget:
+            raise PlanningBudgetExceeded(_budget_reason(self))
+        try:
+            out = project(self.world, geom, u)
+        except ArrangementTooLarge as e:
+            raise PlanningBudgetExceeded(f"planning stopped: {e}; "
+                                         f"{_causes(self.world, len(self.dirs))}") from e
+        size = out.info.get("segments", 0)
+        self.work += size + ARRANGEMENT_OVERHEAD
+        self.largest = max(self.largest, size)
+        return out
 
     def oscillation(self, fp, u) -> BaseGeometry:
         """The stretches of wall in the forward projection where nature can slide the robot
@@ -240,6 +284,11 @@ def plan_reach(world: World, start: BaseGeometry, goal: BaseGeometry, *, directi
     dirs = list(directions_rad)
     if not dirs:
         raise NoPlan("no candidate directions")
+    if len(dirs) > MAX_DIRECTIONS:
+        raise PlanningBudgetExceeded(
+            f"{len(dirs)} candidate directions are more than the planner's maximum of "
+            f"{MAX_DIRECTIONS} (one every {360 / MAX_DIRECTIONS:g} deg): every direction costs "
+            f"a forward projection per start set and level")
     if world.control_error >= math.pi / 2:
         raise NoPlan("the control error is 90 degrees or more: no command makes progress")
     if max_steps < 1:
@@ -252,6 +301,7 @@ def plan_reach(world: World, start: BaseGeometry, goal: BaseGeometry, *, directi
     seen = {s0key}
     explored = 0
     for depth in range(1, max_steps + 1):
+        pl.depth = depth
         for S, skey, steps in level:
             for u in dirs:
                 step = pl.final(S, skey, u, record=(depth == 1))
@@ -295,11 +345,49 @@ def _finish(pl: _Planner, steps: list[MoveStep], explored: int) -> ReachPlan:
                                               "backprojections": len(pl._sb)}})
 
 
+def _causes(world: World, ndirs: int, largest: int = 0) -> str:
+    """What in the task makes the planning work large, in its own terms."""
+    out = []
+    th, ta = world.control_error, world.control_error + world.friction_angle
+    if ta >= math.pi / 2:
+        out.append(f"theta + alpha = {math.degrees(ta):.4g} deg >= 90 deg: the robot can stick "
+                   f"on every wall it pushes against, whatever the command, so the stick sets "
+                   f"to search from are many and large")
+    if th >= math.radians(80):
+        out.append(f"the control error {math.degrees(th):.10g} deg is close to 90 deg: the cone's "
+                   f"extreme rays are nearly at right angles to the command and bounce between "
+                   f"walls about 1 / (90 deg - theta) times")
+    if ndirs > 100:
+        out.append(f"{ndirs} candidate directions")
+    if largest and not out:
+        out.append(f"a large scene: arrangements of up to {largest} segments "
+                   f"({len(world.edges)} free-space edges)")
+    return "cause: " + "; ".join(out) if out else "cause: the size of the search"
+
+
+def _budget_reason(pl: _Planner) -> str:
+    # what the shorter plans showed (the causes name theta + alpha; deeper levels are unknown)
+    found = [w for w in _why(pl, len(pl.dirs)) if not w.startswith(("theta + alpha",
+                                                                    "no sequence"))]
+    return (f"planning stopped at its work budget ({pl.budget} arrangement segments: "
+            f"{TASK_WORK_BASE} + {TASK_WORK_PER_EDGE} per free-space edge, see docs/preimage.md) "
+            f"while searching plans of {pl.depth} motion(s), after "
+            f"{len(pl._fp)} forward projections and {len(pl._sb)} backprojections; "
+            f"{_causes(pl.world, len(pl.dirs), pl.largest)}"
+            + (f"; no plan with {pl.depth - 1} motion(s): " + "; ".join(found)
+               if pl.depth > 1 and found else ""))
+
+
 def _reason(pl: _Planner, max_steps: int, ndirs: int) -> str:
+    head = f"no plan with at most {max_steps} motion(s) over {ndirs} candidate direction(s)"
+    return head + ": " + "; ".join(_why(pl, ndirs))
+
+
+def _why(pl: _Planner, ndirs: int) -> list[str]:
+    """Why the one-motion attempts failed, in scene terms."""
     world = pl.world
     f = pl.failures
     eps_fail = [x for x in f if x[1] == "eps"]
-    head = f"no plan with at most {max_steps} motion(s) over {ndirs} candidate direction(s)"
     parts = []
     ta = world.control_error + world.friction_angle
     if ta >= math.pi / 2:
@@ -333,6 +421,6 @@ def _reason(pl: _Planner, max_steps: int, ndirs: int) -> str:
     if not parts:
         parts.append("the start set is not inside the strong backprojection of the goal for "
                      "any candidate direction")
-    return head + ": " + "; ".join(parts)
+    return parts
 
 
