@@ -68,6 +68,8 @@ CODES: dict[str, Code] = {c.code: c for c in [
     Code("W601", _W, "unused part", "part p { ... }  (no task uses it)"),
     Code("E700", _E, "no plan for the task", "a task whose goal cannot be reached with certainty"),
     Code("E701", _E, "plan failed verification", "(an internal check that never passes a wrong plan)"),
+    Code("W710", _W, "control error + friction angle >= 90 deg: every pushed wall can hold the robot", "friction 0.1  control error 85 deg"),
+    Code("W711", _W, "more candidate directions than the planner's maximum (720)", "directions 100000"),
 ]}
 
 

@@ -46,4 +46,4 @@ def _checked(r: Rule, plan: PlanFile) -> Iterator[Diagnostic]:
 
 
 # Importing the rule families registers them.
-from . import geometry, names, parts, values  # noqa: E402,F401
+from . import geometry, names, parts, planning, values  # noqa: E402,F401

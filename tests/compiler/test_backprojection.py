@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from chamfer_scene import DEG, chamfer
 import shapely
+from chamfer_scene import DEG, chamfer
 from shapely import affinity
 from shapely.geometry import LineString, MultiLineString, Point, Polygon, box
 

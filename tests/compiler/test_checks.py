@@ -129,6 +129,10 @@ CASES = [
     ("E412", "goal edge (4, 2) (6, 2)", "goal edge (5, 5) (5, 5)", "goal", 0),
     ("E413", "goal edge (4, 2) (6, 2)", "goal region disc (50, 50) 1", "goal", 0),
     ("E413", "goal edge (4, 2) (6, 2)", "goal region box (3, 1) (7, 4)", "goal", 0),
+    # planning cost (checks/planning.py)
+    ("W710", "control error 5 deg", "control error 85 deg", "85 deg", 0),
+    ("W710", "friction 0.1", "friction 1e6", "5 deg", 0),
+    ("W711", "directions 24", "directions 721", "directions", 0),
     # parts
     ("W500", "polygon (0, 0) (3, 0) (3, 1) (0, 2)",
      "polygon (0, 0) (2, 0) (2, 1) (1, 1) (1, 2) (0, 2)", "polygon", 0),
@@ -223,7 +227,7 @@ def test_all_diagnostics_of_a_file_in_one_run():
      "    obstacle peg2 box (5, 0) (7, 1)"),
     # angles at the edge of their ranges, in radians
     ("control error 5 deg", "control error 0 deg"),
-    ("friction 0.1", "friction angle 1.5 rad"),
+    ("friction 0.1", "friction angle 1.48 rad"),  # 1.5 rad + 5 deg >= 90 deg is W710
     ("friction 0.1", "friction 0"),
     # a closed polygon (last vertex = first) is not a repeated vertex
     ("polygon (0, 0) (3, 0) (3, 1) (0, 2)", "polygon (0, 0) (3, 0) (3, 1) (0, 2) (0, 0)"),
