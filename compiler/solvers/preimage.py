@@ -57,8 +57,8 @@ MAX_DIRECTIONS = 720
 #: Work budget of one task (docs/preimage.md): the noded segments of every arrangement the
 #: planner builds, plus ARRANGEMENT_OVERHEAD per arrangement, may add up to TASK_WORK_BASE plus
 #: TASK_WORK_PER_EDGE per free-space edge. A unit costs about 20-30 us on a 2-core laptop: about
-#: 4 s for a small scene, 15 s for 1,000 edges.
-TASK_WORK_BASE = 150_000
+#: 2-5 s for a small scene, 10-30 s for 1,000 edges.
+TASK_WORK_BASE = 100_000
 TASK_WORK_PER_EDGE = 500
 ARRANGEMENT_OVERHEAD = 150
 
