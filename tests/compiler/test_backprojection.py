@@ -6,11 +6,14 @@ import numpy as np
 import pytest
 import shapely
 from chamfer_scene import DEG, chamfer
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import LineString, MultiLineString, Point, Polygon, box
 
 from mplan.compiler.solvers.backprojection import Backprojection, strong_backprojection
-from mplan.runtime.compliant import advance, can_stick_at, locate_contact
+from mplan.compiler.solvers.forward import stick_set
+from mplan.runtime.compliant import advance, can_stick_at, locate_contact, simulate
 from mplan.runtime.world import World
 
 DOWN = -math.pi / 2
@@ -253,3 +256,23 @@ def test_mirror_symmetric_scene_has_a_mirror_symmetric_sb(scene, theta_deg):
         a = strong_backprojection(w, goal, deg * DEG)
         b = strong_backprojection(w, goal, (540 - deg) * DEG)
         assert a.region.symmetric_difference(mirror(b.region)).area < 1e-9
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(x=st.floats(1, 99), y=st.floats(31, 79), u_deg=st.floats(200, 340))
+def test_without_control_error_sb_and_forward_projection_follow_the_one_trajectory(x, y, u_deg):
+    """theta = 0: nature has no choice, so the simulator's single run decides SB membership,
+    and the forward projection's stick set from a point is exactly where that run stops."""
+    w = chamfer(theta=0.0)
+    u = u_deg * DEG
+    res = simulate(w, np.array([(x, y)]), u, nature="random", rng=0, stop=CHAMFER_GOAL)
+    end = Point(res.final_positions[0])
+    in_goal = bool(res.touched[0])
+    sb = strong_backprojection(w, CHAMFER_GOAL, u)
+    p = Point(x, y)
+    # points closer than this to SB's boundary (tracks) are decided by closure: skip them
+    assume(sb.geometry.boundary.distance(p) > 1e-6 or sb.geometry.is_empty)
+    assert sb.geometry.covers(p) == in_goal, (p, end)
+    stuck = stick_set(w, p, u)
+    if res.stuck[0]:
+        assert stuck.hausdorff_distance(end) < 1e-6, (p, end, stuck)

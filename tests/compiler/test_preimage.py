@@ -234,3 +234,42 @@ def test_the_no_plan_reason_names_an_edge_the_start_set_really_sticks_on(case):
     edge = named[0].segment()
     for u in dirs:
         assert any(edge.distance(p) < 1e-6 for p in simulated_ends(w, pts, u)), (u, msg)
+
+
+SQUARE_PLAN = """\
+units mm
+scene sq {
+    bounds (0, 0) (100, 80)
+    obstacle left box (0,0) (45,30)
+    obstacle right box (55,0) (100,30)
+    obstacle floor box (45,0) (55,10)
+    friction 0.1
+}
+task down {
+    scene sq
+    start point (50, 50)
+    goal edge (45, 10) (55, 10)
+    directions 270 deg
+    max steps 1
+}
+"""
+
+
+def test_the_cli_plans_and_backprojects_the_square_hole_without_control_error(tmp_path):
+    """The issue's reproduction: compile gave E700 and `backproject` missed the column."""
+    import subprocess
+    import sys
+
+    import shapely
+    src = tmp_path / "sq.plan"
+    src.write_text(SQUARE_PLAN)
+    cli = [sys.executable, "-m", "mplan.compiler.cli"]
+    out = subprocess.run([*cli, "compile", str(src), "-o", str(tmp_path / "b")],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert (tmp_path / "b" / "down.py").is_file()
+    bp = subprocess.run([*cli, "backproject", str(src), "--task", "down", "--direction", "270"],
+                        capture_output=True, text=True, timeout=300)
+    assert bp.returncode == 0, bp.stderr
+    sb = shapely.from_wkt(bp.stdout.strip())
+    assert sb.covers(box(45, 10, 55, 80)) and sb.area == pytest.approx(10 * 70)
