@@ -167,7 +167,7 @@ def cmd_backproject(args) -> int:
 
     from .geometry import goal_geometry, scene_world
     from .lint import lint_file
-    from .solvers.backprojection import strong_backprojection
+    from .solvers.backprojection import ArrangementTooLarge, strong_backprojection
 
     if not os.path.isfile(args.file):
         print(f"mplan: error: no such file: {args.file}", file=sys.stderr)
@@ -186,7 +186,11 @@ def cmd_backproject(args) -> int:
         print("mplan: error: --direction must be a finite number of degrees", file=sys.stderr)
         return EXIT_USAGE
     world = scene_world(lint.plan.scene(task.scene.text))
-    sb = strong_backprojection(world, goal_geometry(task), math.radians(args.direction))
+    try:
+        sb = strong_backprojection(world, goal_geometry(task), math.radians(args.direction))
+    except ArrangementTooLarge as e:  # a work budget (docs/preimage.md), not an internal error
+        print(f"mplan: error: {e}", file=sys.stderr)
+        return EXIT_ERRORS
     geom = getattr(sb, "geometry", sb)
     if args.format == "geojson":
         print(json.dumps({"type": "Feature", "geometry": mapping(geom),

@@ -130,3 +130,13 @@ def test_directions_past_the_maximum_are_refused_before_any_projection():
     with pytest.raises(PlanningBudgetExceeded, match=f"maximum of {MAX_DIRECTIONS}"):
         plan_reach(w, START, GOAL, directions_rad=dirs, max_steps=1)
     assert time.perf_counter() - t < 0.5
+
+
+def test_backproject_reports_its_budget_not_an_internal_error(tmp_path):
+    path = variant(tmp_path, "control error 8 deg", "control error 89.9999999 deg")
+    proc = subprocess.run([sys.executable, "-m", "mplan.compiler.cli", "backproject", str(path),
+                           "--task", "insert", "--direction", "285"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1
+    assert "mplan: error: the strong backprojection under 285 deg" in proc.stderr
+    assert "rounds of reflections" in proc.stderr and "internal" not in proc.stderr
