@@ -281,7 +281,7 @@ def plan_reach(world: World, start: BaseGeometry, goal: BaseGeometry, *, directi
     """Fewest-commands plan (<= max_steps) from `start` to `goal`; raises NoPlan with a reason."""
     if termination not in TERMINATIONS:
         raise ValueError(f"termination must be one of {TERMINATIONS}, not {termination!r}")
-    dirs = list(directions_rad)
+    dirs = directions_rad if isinstance(directions_rad, (list, tuple)) else list(directions_rad)
     if not dirs:
         raise NoPlan("no candidate directions")
     if len(dirs) > MAX_DIRECTIONS:
