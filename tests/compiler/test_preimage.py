@@ -273,3 +273,22 @@ def test_the_cli_plans_and_backprojects_the_square_hole_without_control_error(tm
     assert bp.returncode == 0, bp.stderr
     sb = shapely.from_wkt(bp.stdout.strip())
     assert sb.covers(box(45, 10, 55, 80)) and sb.area == pytest.approx(10 * 70)
+
+
+@pytest.mark.parametrize("u_deg", [270, 250, 0, 90, 135])
+def test_without_control_error_the_stick_set_of_a_box_is_where_its_points_stop(u_deg):
+    """theta = 0, region start: the exact stick set against the stops of a dense grid of
+    start points (every stop lies on it, and it has nothing farther than the grid spacing from
+    some stop). Region starts were exact before the tracks too: this guards them."""
+    import numpy as np
+    from shapely.geometry import MultiPoint
+
+    w = chamfer(theta=0.0)
+    T = stick_set(w, START, u_deg * DEG)
+    pts = [(x, y) for x in np.linspace(30, 70, 401) for y in (42, 46, 50)]
+    ends = MultiPoint(simulated_ends(w, pts, u_deg * DEG, nature="random"))
+    if T.is_empty:
+        assert ends.is_empty
+        return
+    assert max(T.distance(p) for p in ends.geoms) < 1e-9
+    assert T.hausdorff_distance(ends) < 0.2
