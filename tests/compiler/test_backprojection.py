@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import shapely
 from chamfer_scene import DEG, chamfer
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import LineString, MultiLineString, Point, Polygon, box
@@ -260,14 +260,20 @@ def test_mirror_symmetric_scene_has_a_mirror_symmetric_sb(scene, theta_deg):
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(x=st.floats(1, 99), y=st.floats(31, 79), u_deg=st.floats(200, 340))
+@example(x=67.0, y=31.0, u_deg=264.0)  # a slow slide, 6 deg from the normal, then the chamfer
+@example(x=50.0, y=50.0, u_deg=270.0)
 def test_without_control_error_sb_and_forward_projection_follow_the_one_trajectory(x, y, u_deg):
     """theta = 0: nature has no choice, so the simulator's single run decides SB membership,
     and the forward projection's stick set from a point is exactly where that run stops."""
     w = chamfer(theta=0.0)
     u = u_deg * DEG
-    res = simulate(w, np.array([(x, y)]), u, nature="random", rng=0, stop=CHAMFER_GOAL)
+    # slides barely outside the friction cone are slow: time enough to end (no switching
+    # needed, nature has one choice)
+    res = simulate(w, np.array([(x, y)]), u, nature="random", rng=0, stop=CHAMFER_GOAL,
+                   max_time=1e9, switch_time=1e12)
     end = Point(res.final_positions[0])
     in_goal = bool(res.touched[0])
+    assert in_goal or res.stuck[0]
     sb = strong_backprojection(w, CHAMFER_GOAL, u)
     p = Point(x, y)
     # points closer than this to SB's boundary (tracks) are decided by closure: skip them
