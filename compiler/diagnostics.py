@@ -68,6 +68,7 @@ CODES: dict[str, Code] = {c.code: c for c in [
     Code("W601", _W, "unused part", "part p { ... }  (no task uses it)"),
     Code("E700", _E, "no plan for the task", "a task whose goal cannot be reached with certainty"),
     Code("E701", _E, "plan failed verification", "(an internal check that never passes a wrong plan)"),
+    Code("E702", _E, "orienting plan's margin below the physical floor (0.01 deg or the gripper error)", "polygon (0,0) (1000,0) (500,866)  (866 for 866.025: nearly symmetric)"),
 ]}
 
 

@@ -105,17 +105,27 @@ def _compile_orient(plan: PlanFile, task: Task, *, samples: int, seed: int, **_)
     part = plan.part(task.part.text)
     vertices = part.polygon.coords
     gripper_error = task.gripper_error.radians if task.gripper_error else 0.0
+    # a stated gripper error is the floor of the margin; without one, the default floor
+    floor = 0.0 if task.gripper_error else squeeze_solver.DEFAULT_MARGIN_FLOOR_RAD
     kind = task.kind
     try:
         if kind == "push":
             from .solvers import push as push_solver
             center = part.center.xy if part.center else None
-            result = push_solver.plan_push(vertices, center=center, gripper_error_rad=gripper_error)
+            result = push_solver.plan_push(vertices, center=center, gripper_error_rad=gripper_error,
+                                           margin_floor_rad=floor)
             verified = squeeze_verify.verify_push_plan(vertices, result, center=center,
                                                        samples=samples, seed=seed)
         else:
-            result = squeeze_solver.plan_squeeze(vertices, gripper_error_rad=gripper_error)
+            result = squeeze_solver.plan_squeeze(vertices, gripper_error_rad=gripper_error,
+                                                 margin_floor_rad=floor)
             verified = squeeze_verify.verify_squeeze_plan(vertices, result, samples=samples, seed=seed)
+    except squeeze_solver.MarginBelowFloor as e:
+        raise PlanningFailure("E702", f"no verified {kind} plan for task '{task.name.text}': {e}",
+                              hint="state what the gripper can do with `gripper error <angle> "
+                                   "deg` (the margin floor is then that error), or round the "
+                                   "part's coordinates so that features that should be equal "
+                                   "are written equal") from e
     except squeeze_solver.NoPlan as e:
         raise PlanningFailure("E700", f"no {kind} plan for task '{task.name.text}': {e}") from e
     except squeeze_solver.DegeneratePart as e:
@@ -127,7 +137,7 @@ def _compile_orient(plan: PlanFile, task: Task, *, samples: int, seed: int, **_)
     program = Program(
         task=task.name.text, kind=kind,
         steps=tuple(step_type(s.angle_rad) for s in verified.steps),
-        part=tuple(vertices), period=verified.period_rad,
+        part=tuple(verified.model_part or vertices), period=verified.period_rad,
         final_orientations=tuple(verified.final_orientations_rad),
         verification=verified.verification,
     )

@@ -26,6 +26,10 @@ rate.  The final angle is exact up to floating point (no step-size error).
 For pushing, ``D`` is replaced by the radius function
 ``R(alpha) = max_i (v_i - c) . e(alpha)`` about the centre of mass ``c``
 (period ``2 pi`` instead of ``pi``).
+
+Everything is computed relative to the centre of the part's bounding box (translations
+change neither the width nor the radius function), so a part far from the origin behaves
+like the same part at it.
 """
 
 from __future__ import annotations
@@ -196,8 +200,19 @@ class _DescentModel:
         return pos + lap * period
 
 
+def _relative(vertices):
+    """(origin, vertices - origin) with the origin at the centre of the bounding box."""
+    pts = np.asarray(vertices, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
+        raise ValueError("a part needs at least three (x, y) vertices")
+    origin = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    return origin, pts - origin
+
+
 def _model(vertices, period, center=None) -> _DescentModel:
-    return _DescentModel(convex_hull(vertices), period, center)
+    origin, rel = _relative(vertices)
+    c = None if center is None else np.asarray(center, dtype=float) - origin
+    return _DescentModel(convex_hull(rel), period, c)
 
 
 def squeeze_width(vertices, orientation_rad, angle_rad) -> np.ndarray:
@@ -232,7 +247,7 @@ def simulate_squeeze(vertices, orientation_rad: float, angle_rad: float) -> floa
 
 def polygon_centroid(vertices) -> np.ndarray:
     """Area centroid of the (simple) polygon as given, not of its hull."""
-    p = np.asarray(vertices, dtype=float)
+    origin, p = _relative(vertices)
     q = np.roll(p, -1, axis=0)
     cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
     area = cross.sum() / 2
@@ -240,7 +255,7 @@ def polygon_centroid(vertices) -> np.ndarray:
         raise ValueError("polygon has zero area")
     cx = ((p[:, 0] + q[:, 0]) * cross).sum() / (6 * area)
     cy = ((p[:, 1] + q[:, 1]) * cross).sum() / (6 * area)
-    return np.array([cx, cy])
+    return np.array([cx, cy]) + origin
 
 
 def simulate_push_many(vertices, orientations, angle, center=None) -> np.ndarray:

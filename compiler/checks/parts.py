@@ -5,50 +5,19 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
-import numpy as np
 from shapely.geometry import Point, Polygon
 
 from ..diagnostics import Diagnostic
 from ..model import PlanFile
+from ..solvers import part_tolerance
 from . import Rule, rule
 from .geometry import RELATIVE_TOLERANCE, polygon_problem
 
 
-def rotational_symmetry(coords, rel_tol: float = 1e-6) -> int:
-    """The order k >= 1 of the polygon's rotational symmetry about its area centroid.
-
-    k is the largest number such that rotating the polygon by 2 pi / k maps its vertex set
-    (collinear vertices dropped) onto itself, within a tolerance relative to its size.
-    """
-    poly = Polygon(coords)
-    pts = np.asarray(_corners(list(poly.exterior.coords)[:-1]), dtype=float)
-    n = len(pts)
-    c = np.asarray(poly.centroid.coords[0])
-    rel = pts - c
-    size = float(np.max(np.hypot(rel[:, 0], rel[:, 1])))
-    tol = rel_tol * size
-    for k in range(n, 1, -1):
-        if n % k:
-            continue
-        a = 2 * math.pi / k
-        rot = rel @ np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
-        d = np.hypot(rot[:, None, 0] - rel[None, :, 0], rot[:, None, 1] - rel[None, :, 1])
-        if np.all(d.min(axis=1) <= tol):
-            return k
-    return 1
-
-
-def _corners(pts):
-    """Vertices with collinear ones removed."""
-    out = []
-    n = len(pts)
-    for i in range(n):
-        a, b, c = pts[i - 1], pts[i], pts[(i + 1) % n]
-        cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
-        scale = math.dist(a, b) * math.dist(b, c)
-        if abs(cross) > 1e-12 * max(scale, 1e-300):
-            out.append(b)
-    return out
+def rotational_symmetry(coords) -> int:
+    """The order k >= 1 of the polygon's rotational symmetry within the part's tolerance
+    (the planners' decision: :func:`mplan.compiler.solvers.part_tolerance.rotational_symmetry`)."""
+    return part_tolerance.rotational_symmetry(coords).order
 
 
 @rule
@@ -74,7 +43,10 @@ class PartShape(Rule):
             if k > 1:
                 yield Diagnostic("W501", f"part '{name}' has {k}-fold rotational symmetry: its "
                                          f"orientation is only defined up to {360 / k:g} deg",
-                                 p.polygon.span)
+                                 p.polygon.span,
+                                 hint="symmetry is decided within the precision of the "
+                                      "coordinates (docs/squeeze.md, \"Tolerance\"); planning "
+                                      "treats the part as exactly symmetric")
             if p.center is not None and not center_inside:
                 yield Diagnostic("E502", f"the center ({p.center.x:g}, {p.center.y:g}) of "
                                          f"part '{name}' lies outside the part", p.center.span,
@@ -83,8 +55,15 @@ class PartShape(Rule):
 
 @lru_cache(maxsize=4096)
 def _part_facts(coords, center) -> tuple[bool, int, bool]:
-    """(convex, order of rotational symmetry, center inside) of a valid polygon."""
-    poly = Polygon(coords)
+    """(convex, order of rotational symmetry, center inside) of a valid polygon.
+
+    Shapely sees the part relative to the centre of its bounding box (exact for a part far
+    from the origin), so areas do not cancel away."""
+    origin, rel = part_tolerance.centred(coords)
+    ox, oy = (float(v) for v in origin)
+    poly = Polygon(rel)
+    if center is not None:
+        center = (center[0] - ox, center[1] - oy)
     hull = poly.convex_hull
     size = math.sqrt(hull.area)
     convex = not (hull.area - poly.area > RELATIVE_TOLERANCE * 1e3 * hull.area)

@@ -11,7 +11,10 @@ a local minimum.  Conventions mirror :mod:`mplan.compiler.solvers.squeeze`:
   about the centre ``c`` (declared pose) has period 2 pi; a push takes alpha to
   the local minimum of ``R`` reached by descent, ``x' = u - p(alpha)``;
 * the centre defaults to the area centroid of the polygon as given (not of its
-  hull); it must lie strictly inside the hull.
+  hull); it must lie strictly inside the hull;
+* like squeezing, planning works on a model of the part relative to the centre of its
+  bounding box: a polygon that is k-fold symmetric within its tolerance (and has no
+  declared centre) is planned as its exactly symmetric version.
 
 ``plan_push`` returns a :class:`~mplan.compiler.solvers.squeeze.SqueezePlan`
 with ``kind == "push"``: ``steps`` are fence angles (first at 0),
@@ -24,9 +27,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from mplan.compiler.solvers.part_tolerance import (
+    centred,
+    corners,
+    cyclic_symmetry,
+    part_tolerance,
+    symmetrize,
+)
 from mplan.compiler.solvers.squeeze import (
+    REL_TOL,
     TWO_PI,
     DegeneratePart,
+    PartModel,
     SqueezeFunction,
     SqueezePlan,
     _as_points,
@@ -34,8 +46,8 @@ from mplan.compiler.solvers.squeeze import (
     _make_plan,
     _pieces,
     _Piecewise,
+    _relative_hull,
     _size,
-    convex_hull,
 )
 
 __all__ = ["RadiusFunction", "polygon_centroid", "radius_function", "push_function", "plan_push"]
@@ -43,16 +55,16 @@ __all__ = ["RadiusFunction", "polygon_centroid", "radius_function", "push_functi
 
 def polygon_centroid(vertices) -> np.ndarray:
     """Area centroid of the simple polygon with these vertices (in order)."""
-    p = _as_points(vertices)
+    origin, p = centred(_as_points(vertices))  # relative: exact far from the origin
     q = np.roll(p, -1, axis=0)
     cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
     area = 0.5 * float(cross.sum())
     size = _size(p)
-    if abs(area) <= 1e-9 * size * size:
+    if abs(area) <= REL_TOL * size * size:
         raise DegeneratePart("polygon has zero area: no centre of mass")
     cx = float(((p[:, 0] + q[:, 0]) * cross).sum()) / (6 * area)
     cy = float(((p[:, 1] + q[:, 1]) * cross).sum()) / (6 * area)
-    return np.array([cx, cy])
+    return np.array([cx, cy]) + origin
 
 
 class RadiusFunction:
@@ -82,9 +94,34 @@ def _center(vertices, center):
     return polygon_centroid(vertices) if center is None else np.asarray(center, dtype=float)
 
 
+def _push_model(vertices, center):
+    """(model, polygon as planned, centre): relative to the bounding box centre; the
+    polygon symmetrized when it is symmetric within its tolerance and has no declared
+    centre (a declared centre breaks the symmetry of the mass distribution)."""
+    pts = _as_points(vertices)
+    tol = part_tolerance(pts)
+    origin, rel = centred(pts)
+    polygon = rel
+    sym_order, shift = 1, 0.0
+    if center is None:
+        ring = corners(rel)
+        sym = cyclic_symmetry(ring, tol.length) if len(ring) >= 3 else None
+        if sym is not None and sym.order > 1:
+            sym_order = sym.order
+            if sym.residual > REL_TOL * tol.size:
+                polygon = symmetrize(ring, sym)
+                shift = sym.residual
+    hull = _relative_hull(polygon, tol)
+    c = _center(polygon, None) if center is None else np.asarray(center, dtype=float) - origin
+    if not np.all(np.isfinite(c)) or c.shape != (2,):
+        raise ValueError(f"center must be a finite (x, y) point, got {center!r}")
+    model = PartModel(origin, hull, tol, sym_order, polygon is not rel, shift)
+    return model, polygon, c
+
+
 def radius_function(vertices, center=None) -> RadiusFunction:
-    hull = convex_hull(vertices)
-    return RadiusFunction(hull, _center(vertices, center))
+    model, _, c = _push_model(vertices, center)
+    return RadiusFunction(model.hull, c)
 
 
 def push_function(vertices, center=None) -> SqueezeFunction:
@@ -93,14 +130,13 @@ def push_function(vertices, center=None) -> SqueezeFunction:
     return SqueezeFunction(rf.minima, rf.maxima, TWO_PI)
 
 
-def plan_push(vertices, *, center=None, gripper_error_rad: float = 0.0) -> SqueezePlan:
-    """Shortest push plan (unverified), same search and margin rules as plan_squeeze."""
-    hull = convex_hull(vertices)
-    c = _center(vertices, center)
-    if not np.all(np.isfinite(c)) or c.shape != (2,):
-        raise ValueError(f"center must be a finite (x, y) point, got {center!r}")
-    rf = RadiusFunction(hull, c)
+def plan_push(vertices, *, center=None, gripper_error_rad: float = 0.0,
+              margin_floor_rad: float = 0.0) -> SqueezePlan:
+    """Shortest push plan (unverified), same search, margin and floor rules as plan_squeeze."""
+    model, polygon, c = _push_model(vertices, center)
+    rf = RadiusFunction(model.hull, c)
     sf = SqueezeFunction(rf.minima, rf.maxima, TWO_PI)
-    return _make_plan(hull, sf, float(gripper_error_rad), "push")
-
-
+    given = tuple((float(x), float(y)) for x, y in _as_points(vertices))
+    part = model.absolute(polygon) if model.symmetrized else given
+    return _make_plan(model, sf, float(gripper_error_rad), "push", float(margin_floor_rad),
+                      model_part=part)

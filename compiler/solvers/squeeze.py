@@ -10,9 +10,13 @@ Conventions (see docs/squeeze.md):
   ``x' = u - s(alpha)``;
 * the first squeeze of every plan is at 0, later ones are world-frame angles.
 
-All geometric decisions use one tolerance, :data:`REL_TOL`, relative to the size
-of the part (the diagonal of the hull's bounding box): lengths below
-``REL_TOL * size`` and angles below ``REL_TOL`` radians count as zero.
+The planner works on a *model* of the part (:func:`part_model`): its hull relative to the
+centre of its bounding box, made exactly k-fold symmetric when the part is k-fold symmetric
+within the tolerance of :mod:`~mplan.compiler.solvers.part_tolerance` (the coordinates'
+precision), so that rounding of the written coordinates never becomes a feature a plan
+exploits.  Inside the model, decisions use :data:`REL_TOL`, relative to the size of the part:
+lengths below ``REL_TOL * size`` and angles below ``REL_TOL`` radians count as zero.  A plan
+whose margin is below a physical floor (``margin_floor_rad``) is not returned.
 """
 
 from __future__ import annotations
@@ -25,10 +29,16 @@ import numpy as np
 from mplan.runtime.squeeze_physics import REL_TOL as PHYSICS_REL_TOL
 from mplan.runtime.squeeze_physics import convex_hull as physics_convex_hull
 
+from .part_tolerance import PartTolerance, centred, cyclic_symmetry, part_tolerance, symmetrize
+
 __all__ = [
     "REL_TOL",
     "DegeneratePart",
     "NoPlan",
+    "MarginBelowFloor",
+    "DEFAULT_MARGIN_FLOOR_RAD",
+    "PartModel",
+    "part_model",
     "SqueezeStep",
     "SqueezePlan",
     "WidthFunction",
@@ -44,6 +54,9 @@ REL_TOL = PHYSICS_REL_TOL  # one tolerance for planner and physics
 
 TWO_PI = 2.0 * math.pi
 _BISECT_ITERS = 44  # interval halvings: T/4 * 2**-44 < 1e-13 rad
+#: The smallest robustness margin a plan may have unless the task states its gripper error:
+#: no gripper, part or camera distinguishes orientations closer than a hundredth of a degree.
+DEFAULT_MARGIN_FLOOR_RAD = math.radians(0.01)
 
 
 class DegeneratePart(ValueError):
@@ -52,6 +65,19 @@ class DegeneratePart(ValueError):
 
 class NoPlan(Exception):
     """No plan satisfies the request; the message says why (e.g. the best margin)."""
+
+    def __init__(self, message: str, best_margin_rad: float | None = None,
+                 best_steps: int | None = None):
+        super().__init__(message)
+        self.best_margin_rad, self.best_steps = best_margin_rad, best_steps
+
+
+class MarginBelowFloor(NoPlan):
+    """Every plan's margin is below the physical floor: it would exploit rounding."""
+
+    def __init__(self, message: str, best_margin_rad: float, best_steps: int, floor_rad: float):
+        super().__init__(message, best_margin_rad, best_steps)
+        self.floor_rad = floor_rad
 
 
 @dataclass(frozen=True)
@@ -84,6 +110,10 @@ class SqueezePlan:
     hull: tuple[tuple[float, float], ...]
     verification: dict = field(default_factory=dict, compare=False)
     kind: str = "squeeze"
+    #: the part the plan is for (what the runtime simulates): the part as given, or its
+    #: symmetric model when the part is symmetric only within its precision
+    model_part: tuple[tuple[float, float], ...] = ()
+    symmetry: int = 1  # rotational symmetry order of the model
 
     @property
     def angles_deg(self) -> tuple[float, ...]:
@@ -111,20 +141,69 @@ def _size(pts: np.ndarray) -> float:
     return float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
 
 
-def convex_hull(vertices) -> np.ndarray:
-    """CCW convex hull (the runtime's monotone chain, O(n log n)); raises DegeneratePart."""
-    pts = _as_points(vertices)
-    size = _size(pts)
-    if size == 0.0:
+def _relative_hull(rel: np.ndarray, tol: PartTolerance) -> np.ndarray:
+    """CCW hull of points already relative to the part's centre; raises DegeneratePart."""
+    if tol.size == 0.0:
         raise DegeneratePart("part is degenerate: all vertices coincide")
+    if tol.size <= 64.0 * tol.float_quantum:
+        raise DegeneratePart(
+            f"part is degenerate: its size {tol.size:.3g} is within 64 float steps of "
+            f"{tol.float_quantum:.3g}, the spacing of floats at its coordinates: move it "
+            f"closer to the origin")
     try:
-        h = physics_convex_hull(pts)
+        h = physics_convex_hull(rel)
     except ValueError:
         raise DegeneratePart("part is degenerate: its vertices are collinear (zero area)") from None
     area = 0.5 * float(np.sum(h[:, 0] * np.roll(h[:, 1], -1) - np.roll(h[:, 0], -1) * h[:, 1]))
-    if area <= REL_TOL * size * size:
-        raise DegeneratePart(f"part is degenerate: zero area (area {area:.3g})")
+    if area <= max(REL_TOL * tol.size, 64.0 * tol.float_quantum) * tol.size:
+        raise DegeneratePart(f"part is degenerate: zero area (area {area:.3g} for size "
+                             f"{tol.size:.3g}, coordinates known to {tol.float_quantum:.3g})")
     return h
+
+
+def convex_hull(vertices) -> np.ndarray:
+    """CCW convex hull of the part as given (O(n log n)); raises DegeneratePart.
+
+    Computed relative to the centre of the bounding box, so a part far from the origin
+    is as good as one at it."""
+    pts = _as_points(vertices)
+    origin, rel = centred(pts)
+    return _relative_hull(rel, part_tolerance(pts)) + origin
+
+
+@dataclass(frozen=True)
+class PartModel:
+    """The part as the planner sees it (see docs/squeeze.md, "Tolerance").
+
+    ``hull``: CCW hull relative to ``origin``; exactly ``symmetry``-fold symmetric.
+    ``symmetrized``: the part is symmetric only within ``tolerance`` and ``hull`` is its
+    symmetric version (each vertex moved by at most ``shift``).
+    """
+
+    origin: np.ndarray
+    hull: np.ndarray
+    tolerance: PartTolerance
+    symmetry: int
+    symmetrized: bool
+    shift: float
+
+    def absolute(self, pts) -> tuple[tuple[float, float], ...]:
+        return tuple((float(x), float(y)) for x, y in np.asarray(pts) + self.origin)
+
+
+def part_model(vertices) -> PartModel:
+    """Hull of the part relative to its centre, symmetrized when it is symmetric within its
+    tolerance (the decision of :func:`part_tolerance.cyclic_symmetry`, also lint's)."""
+    pts = _as_points(vertices)
+    tol = part_tolerance(pts)
+    origin, rel = centred(pts)
+    hull = _relative_hull(rel, tol)
+    sym = cyclic_symmetry(hull, tol.length)
+    if sym.order < 2 or sym.residual <= REL_TOL * tol.size:
+        return PartModel(origin, hull, tol, sym.order, False, 0.0)
+    ideal = symmetrize(hull, sym)
+    shift = float(np.max(np.hypot(*(ideal - hull).T)))
+    return PartModel(origin, physics_convex_hull(ideal), tol, sym.order, True, shift)
 
 
 # ------------------------------------------------------ piecewise sinusoid functions
@@ -341,7 +420,8 @@ def _detect_period(m: np.ndarray, v: np.ndarray, p: float):
 
 
 def width_function(vertices) -> WidthFunction:
-    return WidthFunction(convex_hull(vertices))
+    """The width function of the part's model (see :func:`part_model`)."""
+    return WidthFunction(part_model(vertices).hull)
 
 
 def squeeze_function(vertices) -> SqueezeFunction:
@@ -491,7 +571,8 @@ def _best_plan(core: _Core, e_req: float, action_period: float, what: str):
         raise NoPlan(
             f"no {what} plan tolerates a gripper error of {math.degrees(e_req):.6g} deg; "
             f"best margin found {math.degrees(margin):.6g} deg ({margin:.6g} rad) "
-            f"with {len(us)} {what}s"
+            f"with {len(us)} {what}s",
+            margin, len(us),
         )
     k0 = len(intervals)
     if k0 > 0:  # maximise the margin among plans of the shortest length
@@ -516,10 +597,32 @@ def _orbit(x: float, t: float) -> tuple[float, ...]:
     return tuple(float(a) for a in np.sort(vals))
 
 
-def _make_plan(hull, sf: SqueezeFunction, e_req: float, kind: str) -> SqueezePlan:
+def _robust_plan(core: _Core, e_req: float, floor: float, action_period: float, what: str):
+    """``_best_plan`` for ``e_req``; if its margin is below ``floor``, the search again with
+    ``floor`` as the required margin (a longer plan may have a larger margin)."""
+    us, final, margin = _best_plan(core, e_req, action_period, what)
+    if margin >= floor:
+        return us, final, margin
+    try:
+        return _best_plan(core, floor, action_period, what)
+    except NoPlan as e:
+        best = max(margin, e.best_margin_rad or 0.0)
+        steps = len(us) if best == margin else e.best_steps
+        raise MarginBelowFloor(
+            f"the best {what} plan ({steps} {what}s) has a margin of {math.degrees(best):.3g} "
+            f"deg, below the physical floor of {math.degrees(floor):.3g} deg: it relies on "
+            f"orientations that differ by less than any gripper can tell apart",
+            best, steps, floor,
+        ) from None
+
+
+def _make_plan(model: PartModel, sf: SqueezeFunction, e_req: float, kind: str,
+               floor: float = 0.0, model_part=None) -> SqueezePlan:
     core = _Core(sf)
     action_period = math.pi if kind == "squeeze" else TWO_PI
-    us, final, margin = _best_plan(core, e_req, action_period, kind)
+    if not (floor >= 0.0 and math.isfinite(floor)):
+        raise ValueError(f"margin floor must be a finite non-negative angle, got {floor!r}")
+    us, final, margin = _robust_plan(core, e_req, floor, action_period, kind)
     steps = []
     for u in us:
         a = math.fmod(u, action_period)
@@ -533,21 +636,29 @@ def _make_plan(hull, sf: SqueezeFunction, e_req: float, kind: str) -> SqueezePla
         period_rad=float(sf.period),
         final_orientations_rad=_orbit(final, sf.period),
         margin_rad=float(margin),
-        hull=tuple((float(x), float(y)) for x, y in hull),
+        hull=model.absolute(model.hull),
         verification={},
         kind=kind,
+        model_part=model.absolute(model.hull) if model_part is None else model_part,
+        symmetry=model.symmetry,
     )
 
 
-def plan_squeeze(vertices, *, gripper_error_rad: float = 0.0) -> SqueezePlan:
+def plan_squeeze(vertices, *, gripper_error_rad: float = 0.0,
+                 margin_floor_rad: float = 0.0) -> SqueezePlan:
     """Shortest squeeze plan orienting the part up to its period T (unverified).
 
     Among the shortest plans with margin >= ``gripper_error_rad`` the one with the
-    largest margin is returned; raises :class:`NoPlan` if no plan reaches the
-    requested margin (the message states the best margin found) and
-    :class:`DegeneratePart` for degenerate parts.
+    largest margin is returned; if its margin is below ``margin_floor_rad`` the shortest
+    plan with at least that margin.  Raises :class:`NoPlan` if no plan reaches the
+    requested margin (the message states the best margin found),
+    :class:`MarginBelowFloor` if none reaches the floor, and :class:`DegeneratePart` for
+    degenerate parts.  The plan is made for :func:`part_model` of the part; its
+    ``model_part`` is the part as given unless the model was symmetrized.
     """
-    hull = convex_hull(vertices)
-    wf = WidthFunction(hull)
+    model = part_model(vertices)
+    wf = WidthFunction(model.hull)
     sf = SqueezeFunction(wf._minima_pi, wf._maxima_pi, math.pi)
-    return _make_plan(hull, sf, float(gripper_error_rad), "squeeze")
+    given = tuple((float(x), float(y)) for x, y in _as_points(vertices))
+    return _make_plan(model, sf, float(gripper_error_rad), "squeeze", float(margin_floor_rad),
+                      model_part=None if model.symmetrized else given)

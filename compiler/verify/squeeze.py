@@ -11,6 +11,12 @@ Two independent checks, both must pass or :class:`VerificationFailed` is raised:
   quasi-static model in :mod:`mplan.runtime.squeeze_physics`; every final
   orientation must be congruent to the predicted one modulo T.  A second batch
   adds random (and adversarial, alternating-sign) action errors within the margin.
+
+Both run on the part the plan is for (``plan.model_part``).  When that is the symmetric
+model of a part that is symmetric only within its tolerance, the verifier rebuilds the model
+itself, checks that no vertex moved by more than the tolerance, and also simulates the part
+as given: its final orientations must agree with the prediction within the angular
+precision of its shortest edge.
 """
 
 from __future__ import annotations
@@ -23,10 +29,11 @@ import numpy as np
 
 from mplan.compiler.solvers.squeeze import (
     REL_TOL,
+    PartModel,
     SqueezeFunction,
     SqueezePlan,
-    convex_hull,
-    squeeze_function,
+    WidthFunction,
+    part_model,
 )
 from mplan.runtime import squeeze_physics
 
@@ -122,6 +129,7 @@ def _simulate(sim, vertices, angles, x0, errors):
 
 
 def _verify(vertices, plan: SqueezePlan, sf: SqueezeFunction, sim, samples, seed, model):
+    """Exact and simulated checks of ``plan`` on ``vertices`` (the part the plan is for)."""
     if samples < 1:
         raise ValueError("samples must be positive")
     t = plan.period_rad
@@ -153,25 +161,39 @@ def _verify(vertices, plan: SqueezePlan, sf: SqueezeFunction, sim, samples, seed
         raise VerificationFailed(f"plan does not tolerate errors within its margin: {exact_p}")
 
     rng = np.random.default_rng(seed)
+    report.update(_unperturbed_simulation(sim, vertices, angles, x_final, t, samples, rng,
+                                          model, seed))
+    report.update(_perturbed_simulation(sim, vertices, angles, x_final, t, margin, samples,
+                                        rng, model, seed))
+    return dataclasses.replace(plan, verification=report)
+
+
+def _unperturbed_simulation(sim, vertices, angles, x_final, t, samples, rng, model, seed,
+                            tol=SIM_TOL, name="simulation"):
     x0 = rng.uniform(0.0, TWO_PI, samples)
     zero = np.zeros((len(angles), 1))
     xf = _simulate(sim, vertices, angles, x0, zero)
     dev = np.abs(_wrap(xf - x_final, t))
-    ok = int(np.count_nonzero(dev <= SIM_TOL))
-    report["simulation"] = {
+    ok = int(np.count_nonzero(dev <= tol))
+    record = {
         "runs": samples,
         "passed": ok,
         "max_deviation_rad": float(dev.max()),
         "model": model,
         "seed": seed,
     }
+    if tol != SIM_TOL:
+        record["tolerance_rad"] = float(tol)
     if ok != samples:
         worst = int(np.argmax(dev))
         raise VerificationFailed(
-            f"simulation: {samples - ok} of {samples} runs end elsewhere "
+            f"{name}: {samples - ok} of {samples} runs end elsewhere "
             f"(e.g. start {x0[worst]:.12g} rad ends {xf[worst]:.12g}, expected {x_final:.12g} mod T)"
         )
+    return {name: record}
 
+
+def _perturbed_simulation(sim, vertices, angles, x_final, t, margin, samples, rng, model, seed):
     x0 = rng.uniform(0.0, TWO_PI, samples)
     e = margin * (1.0 - 1e-6)
     errors = rng.uniform(-e, e, (len(angles), samples))
@@ -182,7 +204,7 @@ def _verify(vertices, plan: SqueezePlan, sf: SqueezeFunction, sim, samples, seed
     xf = _simulate(sim, vertices, angles, x0, errors)
     dev = np.abs(_wrap(xf - (x_final + errors[-1]), t))
     ok = int(np.count_nonzero(dev <= SIM_TOL))
-    report["perturbed_simulation"] = {
+    record = {
         "runs": samples,
         "passed": ok,
         "adversarial_runs": n_adv,
@@ -196,26 +218,76 @@ def _verify(vertices, plan: SqueezePlan, sf: SqueezeFunction, sim, samples, seed
             f"perturbed simulation: {samples - ok} of {samples} runs with errors up to "
             f"{math.degrees(e):.6g} deg end elsewhere"
         )
-    return dataclasses.replace(plan, verification=report)
+    return {"perturbed_simulation": record}
+
+
+def _check_model(vertices, plan: SqueezePlan, model: PartModel) -> dict:
+    """The plan's part is the model rebuilt here, within the part's tolerance of the part."""
+    expected = model.absolute(model.hull) if model.symmetrized else None
+    if expected is not None and plan.kind == "squeeze" and tuple(plan.model_part) != expected:
+        raise VerificationFailed("the plan's part is not the symmetric model of the part")
+    if model.shift > model.tolerance.length:
+        raise VerificationFailed(
+            f"the symmetric model moves a vertex by {model.shift:.3g}, more than the part's "
+            f"tolerance {model.tolerance.describe()}")
+    return {
+        "symmetry": model.symmetry,
+        "symmetrized": model.symmetrized,
+        "max_vertex_shift": model.shift,
+        "tolerance": model.tolerance.length,
+    }
+
+
+def _given_part_check(vertices, plan, model: PartModel, sim, samples, seed, name) -> dict:
+    """Simulate the part as given: it must end where the model does, within the angular
+    precision of its shortest edge (a few tolerances over the edge length)."""
+    if not model.symmetrized:
+        return {}
+    h = np.asarray(model.hull)
+    shortest = float(np.min(np.hypot(*(np.roll(h, -1, axis=0) - h).T)))
+    tol = SIM_TOL + 4.0 * model.tolerance.length / shortest
+    rng = np.random.default_rng(seed + 1)
+    angles = [s.angle_rad for s in plan.steps]
+    return _unperturbed_simulation(sim, vertices, angles, plan.final_orientations_rad[0],
+                                   plan.period_rad, samples, rng, name, seed + 1, tol=tol,
+                                   name="given_part_simulation")
+
+
+def _part_of(vertices, plan: SqueezePlan):
+    return plan.model_part if plan.model_part else tuple(vertices)
 
 
 def verify_squeeze_plan(vertices, plan: SqueezePlan, *, samples: int = 10000, seed: int = 0) -> SqueezePlan:
     """Return ``plan`` with ``verification`` filled in, or raise VerificationFailed."""
-    convex_hull(vertices)  # raises DegeneratePart early
-    sf = squeeze_function(vertices)
-    return _verify(
-        vertices, plan, sf, squeeze_physics.simulate_squeeze_many, samples, seed,
-        "quasi-static width descent",
-    )
+    model = part_model(vertices)  # raises DegeneratePart early
+    wf = WidthFunction(model.hull)
+    sf = SqueezeFunction(wf._minima_pi, wf._maxima_pi, math.pi)
+    what = "quasi-static width descent"
+    sim = squeeze_physics.simulate_squeeze_many
+    out = _verify(_part_of(vertices, plan), plan, sf, sim, samples, seed, what)
+    report = dict(out.verification)
+    facts = _check_model(vertices, plan, model)
+    if model.symmetrized:
+        report["part_model"] = facts
+    report.update(_given_part_check(vertices, plan, model, sim, samples, seed, what))
+    return dataclasses.replace(out, verification=report)
 
 
 def verify_push_plan(vertices, plan: SqueezePlan, *, center=None, samples: int = 10000, seed: int = 0) -> SqueezePlan:
     """Like :func:`verify_squeeze_plan` for plans from ``plan_push``."""
-    from mplan.compiler.solvers.push import push_function
+    from mplan.compiler.solvers.push import _push_model, push_function
 
+    model, _, _ = _push_model(vertices, center)
     sf = push_function(vertices, center=center)
 
     def sim(v, x, u):
         return squeeze_physics.simulate_push_many(v, x, u, center=center)
 
-    return _verify(vertices, plan, sf, sim, samples, seed, "quasi-static radius descent")
+    what = "quasi-static radius descent"
+    out = _verify(_part_of(vertices, plan), plan, sf, sim, samples, seed, what)
+    report = dict(out.verification)
+    facts = _check_model(vertices, plan, model)
+    if model.symmetrized:
+        report["part_model"] = facts
+    report.update(_given_part_check(vertices, plan, model, sim, samples, seed, what))
+    return dataclasses.replace(out, verification=report)

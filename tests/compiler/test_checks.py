@@ -302,5 +302,5 @@ def test_e001_nul_byte_and_missing_file(tmp_path):
 
 def test_every_code_the_checker_can_emit_is_tested():
     tested = {c[0] for c in CASES} | {"E001", "E100", "E101", "E102"}  # E1xx: test_parse.py
-    compile_time = {"E700", "E701"}
+    compile_time = {"E700", "E701", "E702"}
     assert set(CODES) - compile_time - tested == set()
