@@ -2,23 +2,25 @@
 
 Lint's symmetry warning (W501) and the squeeze and push planners both decide here, so a part
 that lint calls k-fold symmetric is planned as k-fold symmetric (see docs/squeeze.md,
-"Tolerance").
-
-The tolerance is a length: two positions of the part closer than it are the same point.  It
-comes from the coordinates' precision and the part's size:
+"Tolerance").  The tolerance comes from the coordinates' precision and the part's size:
 
 * ``quantum``: one unit of the finest decimal digit written in the part's coordinates that
   look rounded (the shortest decimal that gives back each float; trailing zeros do not
   count).  A coordinate with at least :data:`ROUNDED_DIGITS` significant digits
-  (``8.660254``, ``0.309``) is taken as rounded to its last digit, so it is off by at most
-  ``quantum / 2``; shorter ones (``10``, ``0.5``, ``2e-6``) and integers are exact.  With no
-  rounded coordinate the quantum is 0.
+  (``8.660254``, ``0.309``) is taken as rounded to its last digit.  With no such coordinate
+  (``10``, ``0.5``, ``2e-6``) the quantum is 0: the part is exact.
 * ``float_quantum``: the spacing of floats at the largest coordinate (a part far from the
   origin is known no better than that, whatever was written).
-* ``length = max(2 sqrt(2) * max(quantum, float_quantum), REL_TOL * size)``.  An exactly
-  symmetric part rounded to ``quantum`` has every rotated vertex within ``2 sqrt(2) quantum``
-  of its image about the fitted centre (two rounded points: ``sqrt(2) quantum``; the fitted
-  centre: at most as much again), so rounding never hides a symmetry.
+* Every coordinate that is not an integer is off by at most ``q / 2`` with
+  ``q = max(quantum, float_quantum)``; integers are exact.  ``length = max(sqrt(2) q,
+  REL_TOL * size)`` is the distance within which two positions are the same point.
+* Symmetry: a polygon is k-fold symmetric when its nearest exactly k-fold symmetric polygon
+  (:func:`symmetrize`: every vertex replaced by the mean of its orbit about the vertex mean)
+  moves no vertex further than rounding can explain.  For vertex ``v`` with error bound
+  ``e_v`` that is ``mean(e) + (1 - 2 / k) e_v + sum(e over the orbit of v) / k`` (the error
+  of the vertex mean, the vertex's own error and the others of its orbit), at least
+  ``REL_TOL * size``.  So rounding never hides a symmetry, while a vertex a few quanta off
+  (the kite ``(1.03, 0) (0, 1) (-1, 0) (0, -1)``) is not called symmetric.
 
 All work is relative to the part: coordinates are translated to the centre of their bounding
 box first (exact for a part far from the origin, by Sterbenz's lemma).
@@ -35,6 +37,7 @@ from mplan.runtime.squeeze_physics import REL_TOL
 
 __all__ = [
     "REL_TOL",
+    "EXACT_SYMMETRY",
     "PartTolerance",
     "decimals",
     "written_quantum",
@@ -47,8 +50,9 @@ __all__ = [
     "symmetrize",
 ]
 
-#: Rounded copies of an exactly symmetric part match within this many quanta (see above).
-SYMMETRY_QUANTA = 2.0 * math.sqrt(2.0)
+#: A symmetric part whose residual is below this fraction of its size is used as given
+#: (symmetric to floating point); any other symmetric part is replaced by its symmetric model.
+EXACT_SYMMETRY = 1e-12
 
 
 @dataclass(frozen=True)
@@ -57,6 +61,13 @@ class PartTolerance:
     float_quantum: float  # spacing of floats at the largest coordinate
     size: float  # diagonal of the bounding box
     length: float  # positions closer than this are the same point
+
+    def vertex_errors(self, points) -> np.ndarray:
+        """Bound on the distance of each vertex (absolute coordinates) from its true place."""
+        p = np.asarray(points, dtype=float)
+        rounded = (p != np.round(p)).astype(float)  # integers are exact
+        half = 0.5 * max(self.quantum, self.float_quantum)
+        return half * np.sqrt(rounded.sum(axis=1))
 
     def describe(self) -> str:
         q = max(self.quantum, self.float_quantum)
@@ -94,7 +105,7 @@ def part_tolerance(points) -> PartTolerance:
     magnitude = float(np.max(np.abs(p))) if p.size else 0.0
     float_quantum = float(np.spacing(magnitude))
     size = float(np.hypot(*(p.max(axis=0) - p.min(axis=0))))
-    length = max(SYMMETRY_QUANTA * max(quantum, float_quantum), REL_TOL * size)
+    length = max(math.sqrt(2.0) * max(quantum, float_quantum), REL_TOL * size)
     return PartTolerance(quantum, float_quantum, size, length)
 
 
@@ -122,12 +133,9 @@ def rotational_symmetry(points) -> Symmetry:
     """The symmetry of a polygon (collinear vertices dropped) within its part tolerance:
     the one decision lint and the planners share."""
     origin, rel = centred(points)
-    sym = cyclic_symmetry(corners(rel), part_tolerance(points).length)
+    ring = corners(rel)
+    sym = cyclic_symmetry(ring, part_tolerance(points), origin)
     return Symmetry(sym.order, sym.centre + origin, sym.residual)
-
-
-def _rotation(a: float) -> np.ndarray:
-    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
 
 
 def _divisors_descending(n: int) -> list[int]:
@@ -149,48 +157,50 @@ def _turn(p: np.ndarray) -> float:
     return 1.0 if area2 >= 0 else -1.0
 
 
-def cyclic_symmetry(points, tol: float) -> Symmetry:
-    """The largest k such that turning the polygon by 2 pi / k about some centre maps every
-    vertex to the vertex n / k places on, within ``tol``.
+def cyclic_symmetry(points, tol: PartTolerance, origin=(0.0, 0.0)) -> Symmetry:
+    """The largest k such that the polygon (vertices relative to ``origin``) is k-fold
+    symmetric within ``tol``.
 
-    A rotation keeps the cyclic order of a polygon's vertices, so only the shift ``n / k``
-    needs testing: O(n) per divisor k of n.  The centre is the least-squares one for that
-    correspondence (for ``b_i = R p_i - p_{i+s}`` the residuals are ``b_i - mean(b)``).
+    A rotation keeps the cyclic order of a polygon's vertices, so vertex i can only go to
+    vertex i + n / k: one O(n) test per divisor k of n.  The centre is the vertex mean (the
+    least-squares centre for that correspondence).
     """
     p = np.asarray(points, dtype=float)
     n = len(p)
-    turn = _turn(p)
+    centre = p.mean(axis=0)
+    errors = tol.vertex_errors(p + np.asarray(origin, dtype=float))
+    floor = REL_TOL * tol.size
     for k in _divisors_descending(n):
         if k < 2:
             break
-        rot = _rotation(turn * 2.0 * math.pi / k)
-        b = p @ rot.T - np.roll(p, -(n // k), axis=0)
-        bm = b.mean(axis=0)
-        residual = float(np.max(np.hypot(*(b - bm).T)))
-        if residual <= tol:
-            # R (p_i - c) + c = p_{i+s}  =>  b_i = (R - I) c for the fixed point c
-            centre = np.linalg.solve(rot - np.eye(2), bm)
-            return Symmetry(k, centre, residual)
-    return Symmetry(1, p.mean(axis=0), 0.0)
+        shift = np.hypot(*(_orbit_means(p, k, centre) - p).T)
+        orbit_sum = np.tile(errors.reshape(k, n // k).sum(axis=0), k)
+        bound = errors.mean() + (1.0 - 2.0 / k) * errors + orbit_sum / k
+        if np.all(shift <= np.maximum(bound, floor)):
+            return Symmetry(k, centre, float(shift.max()))
+    return Symmetry(1, centre, 0.0)
 
 
-def symmetrize(points, sym: Symmetry) -> np.ndarray:
-    """The exactly k-fold symmetric polygon nearest to ``points`` (same cyclic order): each
-    vertex is replaced by the mean of its orbit, turned back into place."""
-    pts = np.asarray(points, dtype=float)
-    k, n = sym.order, len(pts)
-    if k < 2 or n % k:
-        return pts.copy()
-    p = pts - sym.centre
+def _orbit_means(pts: np.ndarray, k: int, centre: np.ndarray) -> np.ndarray:
+    """Every vertex replaced by the mean of its orbit under turns by 2 pi / k about
+    ``centre`` (vertex i + j n / k is the j-th turn of vertex i), turned back into place."""
+    n = len(pts)
     s = n // k
-    orbits = p.reshape(k, s, 2)  # orbits[j, i] = vertex i + j s
+    orbits = (pts - centre).reshape(k, s, 2)  # orbits[j, i] = vertex i + j s
     angles = _turn(pts) * 2.0 * math.pi * np.arange(k) / k
     c, sn = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    # turn vertex i + j s back by j * 2 pi / k onto vertex i, then average
-    back_x = c * orbits[..., 0] + sn * orbits[..., 1]
+    back_x = c * orbits[..., 0] + sn * orbits[..., 1]  # turned back by j * 2 pi / k
     back_y = -sn * orbits[..., 0] + c * orbits[..., 1]
     mx, my = back_x.mean(axis=0), back_y.mean(axis=0)
     out = np.empty_like(orbits)
     out[..., 0] = c * mx[None, :] - sn * my[None, :]
     out[..., 1] = sn * mx[None, :] + c * my[None, :]
-    return out.reshape(n, 2) + sym.centre
+    return out.reshape(n, 2) + centre
+
+
+def symmetrize(points, sym: Symmetry) -> np.ndarray:
+    """The exactly k-fold symmetric polygon nearest to ``points`` (same cyclic order)."""
+    pts = np.asarray(points, dtype=float)
+    if sym.order < 2 or len(pts) % sym.order:
+        return pts.copy()
+    return _orbit_means(pts, sym.order, np.asarray(sym.centre, dtype=float))

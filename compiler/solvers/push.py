@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from mplan.compiler.solvers.part_tolerance import (
+    EXACT_SYMMETRY,
     centred,
     corners,
     cyclic_symmetry,
@@ -105,10 +106,10 @@ def _push_model(vertices, center):
     sym_order, shift = 1, 0.0
     if center is None:
         ring = corners(rel)
-        sym = cyclic_symmetry(ring, tol.length) if len(ring) >= 3 else None
+        sym = cyclic_symmetry(ring, tol, origin) if len(ring) >= 3 else None
         if sym is not None and sym.order > 1:
             sym_order = sym.order
-            if sym.residual > REL_TOL * tol.size:
+            if sym.residual > EXACT_SYMMETRY * tol.size:
                 polygon = symmetrize(ring, sym)
                 shift = sym.residual
     hull = _relative_hull(polygon, tol)

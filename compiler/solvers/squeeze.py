@@ -29,7 +29,14 @@ import numpy as np
 from mplan.runtime.squeeze_physics import REL_TOL as PHYSICS_REL_TOL
 from mplan.runtime.squeeze_physics import convex_hull as physics_convex_hull
 
-from .part_tolerance import PartTolerance, centred, cyclic_symmetry, part_tolerance, symmetrize
+from .part_tolerance import (
+    EXACT_SYMMETRY,
+    PartTolerance,
+    centred,
+    cyclic_symmetry,
+    part_tolerance,
+    symmetrize,
+)
 
 __all__ = [
     "REL_TOL",
@@ -198,8 +205,8 @@ def part_model(vertices) -> PartModel:
     tol = part_tolerance(pts)
     origin, rel = centred(pts)
     hull = _relative_hull(rel, tol)
-    sym = cyclic_symmetry(hull, tol.length)
-    if sym.order < 2 or sym.residual <= REL_TOL * tol.size:
+    sym = cyclic_symmetry(hull, tol, origin)
+    if sym.order < 2 or sym.residual <= EXACT_SYMMETRY * tol.size:
         return PartModel(origin, hull, tol, sym.order, False, 0.0)
     ideal = symmetrize(hull, sym)
     shift = float(np.max(np.hypot(*(ideal - hull).T)))

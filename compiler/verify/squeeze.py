@@ -226,10 +226,10 @@ def _check_model(vertices, plan: SqueezePlan, model: PartModel) -> dict:
     expected = model.absolute(model.hull) if model.symmetrized else None
     if expected is not None and plan.kind == "squeeze" and tuple(plan.model_part) != expected:
         raise VerificationFailed("the plan's part is not the symmetric model of the part")
-    if model.shift > model.tolerance.length:
+    if model.shift > 2.0 * model.tolerance.length:
         raise VerificationFailed(
-            f"the symmetric model moves a vertex by {model.shift:.3g}, more than the part's "
-            f"tolerance {model.tolerance.describe()}")
+            f"the symmetric model moves a vertex by {model.shift:.3g}, more than rounding "
+            f"explains (tolerance {model.tolerance.describe()})")
     return {
         "symmetry": model.symmetry,
         "symmetrized": model.symmetrized,
