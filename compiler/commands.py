@@ -123,26 +123,61 @@ def write_atomically(files: dict[str, str]) -> None:
 def cmd_run(args) -> int:
     from mplan.runtime.scripting import run_program
 
+    from .solvers.squeeze import DEFAULT_MARGIN_FLOOR_RAD
+
     result, code = _compile(args)
     if code != EXIT_OK:
         return code
     progress = _Progress(sum(1 for _ in result.tasks) * args.runs) if sys.stderr.isatty() else None
     all_ok = True
     for task in result.tasks:
+        orient = task.kind in ("squeeze", "push")
+        # the nature turns every action by up to the task's gripper error (the default margin
+        # floor when the task states none: the precision every plan is made to tolerate)
+        stated = math.radians(task.document.get("gripper_error_deg") or 0.0) if orient else 0.0
+        error = stated or (DEFAULT_MARGIN_FLOOR_RAD if orient else 0.0)
         summary = run_program(task.program, runs=args.runs, nature=args.nature, seed=args.seed,
-                              on_run=(lambda i, rec: progress.tick()) if progress else None)
+                              on_run=(lambda i, rec: progress.tick()) if progress else None,
+                              gripper_error=error)
         all_ok &= summary.ok
-        steps = len(task.program.steps)
-        times = summary.step_times
-        mean = [sum(t[k] for t in times) / len(times) for k in range(steps)] if times else []
-        mean_text = ", ".join(f"{m:.2f}" for m in mean) if mean else "-"
         if progress:
             progress.clear()
-        print(f"{task.name} ({task.kind}): {steps} step(s), mean termination times [{mean_text}], "
-              f"{summary.successes}/{summary.runs} runs reached the goal with certainty")
+        steps = len(task.program.steps)
+        head = (f"{task.name} ({task.kind}): {steps} step(s), "
+                f"{summary.successes}/{summary.runs} runs reached the goal with certainty")
+        if orient:
+            print(f"{head}; {_orientation_report(task.program, summary, error, stated, args)}")
+        else:
+            print(f"{head}; {_duration_report(summary.step_times, steps)}")
         for err in sorted(set(summary.errors))[:5]:
             print(f"  error: {err}")
     return EXIT_OK if all_ok else EXIT_ERRORS
+
+
+def _orientation_report(program, summary, error: float, stated: float, args) -> str:
+    """Where the parts really ended: spread and worst deviation from the planned orientation."""
+    from mplan.runtime.squeeze_physics import orientation_deviations
+
+    source = "the task's gripper error" if stated else "the default margin floor"
+    what = f"{program.kind} errors within +-{math.degrees(error):.4g} deg ({source}, {args.nature})"
+    if not summary.final_orientations or not program.final_orientations:
+        return f"{what}: no final orientation observed"
+    period = program.period or 2 * math.pi
+    dev = orientation_deviations(summary.final_orientations, program.final_orientations, period)
+    planned = math.degrees(min(program.final_orientations))
+    return (f"{what}: final orientation spread {math.degrees(float(dev.max() - dev.min())):.4g} "
+            f"deg, worst deviation from the planned {planned:.6g} deg (mod "
+            f"{math.degrees(period):.6g}) {math.degrees(float(abs(dev).max())):.4g} deg")
+
+
+def _duration_report(step_times, steps: int) -> str:
+    """Mean time spent in each step (the runtime reports cumulative termination times)."""
+    if not step_times:
+        return "mean step durations [-]"
+    mean_end = [sum(t[k] for t in step_times) / len(step_times) for k in range(steps)]
+    durations = [b - a for a, b in zip([0.0, *mean_end[:-1]], mean_end, strict=True)]
+    return (f"mean step durations [{', '.join(f'{d:.2f}' for d in durations)}], "
+            f"cumulative [{', '.join(f'{m:.2f}' for m in mean_end)}]")
 
 
 class _Progress:

@@ -27,6 +27,8 @@ class RunSummary:
     successes: int = 0
     step_times: list[list[float]] = field(default_factory=list)  # per run, per step
     errors: list[str] = field(default_factory=list)
+    #: squeeze / push: the true final orientation of each run, when the robot reports one
+    final_orientations: list[float] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -65,15 +67,18 @@ def default_timing(program: Program) -> tuple[float, float]:
 
 def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed: int = 0,
                 robot_factory: Callable[[], object] | None = None, dt: float | None = None,
-                max_time: float | None = None, on_run: Callable[[int, dict], None] | None = None
-                ) -> RunSummary:
-    """Execute `runs` times, each with a fresh robot; `on_run(i, record)` after each run."""
+                max_time: float | None = None, on_run: Callable[[int, dict], None] | None = None,
+                gripper_error: float = 0.0) -> RunSummary:
+    """Execute `runs` times, each with a fresh robot; `on_run(i, record)` after each run.
+
+    `gripper_error`: the simulator's nature turns every squeeze / push by up to this angle."""
     default_dt, default_max = default_timing(program)
     dt = default_dt if dt is None else dt
     max_time = default_max if max_time is None else max_time
     summary = RunSummary(program.task)
     for i in range(runs):
-        robot = robot_factory() if robot_factory else Simulator(program, nature=nature, seed=seed + i)
+        robot = robot_factory() if robot_factory else Simulator(program, nature=nature, seed=seed + i,
+                                                                gripper_error=gripper_error)
         events: list[dict] = []
         record: dict = {"run": i, "seed": seed + i, "nature": nature if not robot_factory else None}
         try:
@@ -86,6 +91,10 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
             record.update(ok=bool(result.goal_certain), steps=[_step_record(s) for s in result.steps])
             summary.step_times.append(times)
             summary.successes += bool(result.goal_certain)
+            true_orientation = getattr(robot, "orientation", None)
+            if program.kind != "reach" and isinstance(true_orientation, float):
+                record["final_orientation_rad"] = true_orientation
+                summary.final_orientations.append(true_orientation)
         record["events"] = len(events)
         summary.runs += 1
         if on_run:

@@ -2,8 +2,9 @@
 
 Reach programs: keeps a true position (uniform in the start region unless `start` is given)
 and moves it exactly with `compliant` under a nature choosing the actual direction in the
-control cone; readings carry sensing noise of norm <= epsilon. Squeeze programs: keeps a true
-part orientation (uniform at random unless given) and applies the squeeze physics.
+control cone; readings carry sensing noise of norm <= epsilon. Squeeze (push) programs: keeps a
+true part orientation (uniform at random unless given) and applies the squeeze physics at the
+commanded angle plus an angle error of at most `gripper_error` chosen by the nature.
 
 Natures (seeded, reproducible):
 
@@ -12,6 +13,11 @@ Natures (seeded, reproducible):
 * "adversarial": v sticks wherever some v in K can stick and otherwise the extreme of K making
   the least progress toward the task goal (see `compliant.Nature`); noise of norm epsilon
   pointing toward the goal (the reading is as misleading as allowed).
+
+Squeeze and push errors (within +-gripper_error on every action): "random" uniform, "extremes"
++-gripper_error with a random sign, "adversarial" the error (of 9 spread over the range) that
+leaves the part furthest from the program's final orientations when the remaining actions are
+executed exactly; ties go to the extreme opposite to the previous error.
 """
 
 from __future__ import annotations
@@ -24,8 +30,9 @@ import shapely.ops
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
+from . import squeeze_physics
 from .compliant import NATURES, Contact, Nature, _advance, locate_contact
-from .program import Program
+from .program import Program, Push
 from .robot import Reading
 from .world import World
 
@@ -62,10 +69,15 @@ class Simulator:
     """Simulated robot. `program_or_world`: a Program (reach / squeeze / push) or a World."""
 
     def __init__(self, program_or_world: Program | World, *, nature: str = "random", seed=None,
-                 start=None, switch_time: float | None = None, orientation: float | None = None):
+                 start=None, switch_time: float | None = None, orientation: float | None = None,
+                 gripper_error: float = 0.0):
         if nature not in NATURES:
             raise ValueError(f"unknown nature {nature!r}; expected one of {NATURES}")
+        if not (math.isfinite(gripper_error) and 0.0 <= gripper_error < math.pi / 2):
+            raise ValueError(f"gripper_error must be an angle in [0, pi/2), got {gripper_error!r}")
         self.nature = nature
+        self.gripper_error = float(gripper_error)
+        self.action_errors: list[float] = []  # the error nature chose for each squeeze / push
         self.rng = np.random.default_rng(seed)
         if isinstance(program_or_world, Program):
             self.program: Program | None = program_or_world
@@ -158,14 +170,49 @@ class Simulator:
     def _manipulate(self, name: str, angle: float) -> None:
         if self.program is None or self.program.part is None or self.orientation is None:
             raise RuntimeError("this simulator has no part to manipulate")
-        try:
-            from . import squeeze_physics  # noqa: PLC0415
-        except ImportError as exc:
-            raise RuntimeError("mplan.runtime.squeeze_physics is not available") from exc
-        fn = getattr(squeeze_physics, name, None)
-        if fn is None:
-            raise RuntimeError(f"squeeze_physics has no {name}")
-        self.orientation = float(fn(list(self.program.part), self.orientation, angle))
+        error = self._action_error(name, angle)
+        self.action_errors.append(error)
+        physics = getattr(squeeze_physics, name)
+        self.orientation = float(physics(list(self.program.part), self.orientation, angle + error))
+
+    def _action_error(self, name: str, angle: float) -> float:
+        e = self.gripper_error
+        if e == 0.0:
+            return 0.0
+        if self.nature == "random":
+            return float(self.rng.uniform(-e, e))
+        if self.nature == "extremes":
+            return e if self.rng.random() < 0.5 else -e
+        return self._adversarial_error(name, angle)
+
+    def _adversarial_error(self, name: str, angle: float) -> float:
+        """The error leaving the part furthest from the final orientations, judged by
+        rollouts of the rest of the program (run exactly, or with alternating extreme
+        errors of either sign) from 9 errors across the range; on the last action that is
+        an extreme, or a wrong basin if one is in reach."""
+        e, prog = self.gripper_error, self.program
+        done = len(self.action_errors)
+        rest = list(prog.steps[done + 1:])
+        previous = self.action_errors[-1] if self.action_errors else -e
+        candidates = np.linspace(-e, e, 9)
+        after = getattr(squeeze_physics, name + "_many")(
+            list(prog.part), np.full(len(candidates), self.orientation), angle + candidates)
+        gain = np.zeros(len(candidates))
+        for first_sign in (0.0, 1.0, -1.0):  # rest exact, or alternating extremes
+            finals = after
+            for j, step in enumerate(rest):
+                many = squeeze_physics.simulate_push_many if isinstance(step, Push) \
+                    else squeeze_physics.simulate_squeeze_many
+                finals = many(list(prog.part), finals, step.angle + first_sign * e * (-1) ** j)
+            if prog.final_orientations:
+                dev = squeeze_physics.orientation_deviations(finals, prog.final_orientations,
+                                                             prog.period or 2 * math.pi)
+                gain = np.maximum(gain, np.abs(dev))
+        best = np.flatnonzero(gain >= gain.max() - 1e-12)
+        if len(best) == len(candidates):  # nothing to gain: alternate extremes
+            return -e if previous > 0 else e
+        pick = best[np.argmax(np.abs(candidates[best] - previous))]
+        return float(candidates[pick])
 
 
 __all__ = ["Simulator", "sample_region"]

@@ -47,6 +47,7 @@ __all__ = [
     "simulate_squeeze_many",
     "simulate_push",
     "simulate_push_many",
+    "orientation_deviations",
 ]
 
 #: Tolerance relative to the part's size (bounding-box diagonal); rates of
@@ -274,3 +275,14 @@ def simulate_push_many(vertices, orientations, angle, center=None) -> np.ndarray
 
 def simulate_push(vertices, orientation_rad: float, angle_rad: float, center=None) -> float:
     return float(simulate_push_many(vertices, np.array([orientation_rad]), angle_rad, center)[0])
+
+
+def orientation_deviations(orientations, planned, period: float) -> np.ndarray:
+    """Signed deviation (radians, in [-period/2, period/2)) of each orientation from the
+    nearest of the ``planned`` ones, modulo ``period``."""
+    x = np.atleast_1d(np.asarray(orientations, dtype=float))
+    p = np.asarray(planned, dtype=float)
+    if p.size == 0:
+        raise ValueError("no planned orientation to compare with")
+    d = np.mod(x[:, None] - p[None, :] + 0.5 * period, period) - 0.5 * period
+    return d[np.arange(len(x)), np.argmin(np.abs(d), axis=1)]
