@@ -211,19 +211,22 @@ def near_symmetric_polygons(draw):
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     pts = np.array(regular(n, draw(st.floats(1, 50)), draw(st.floats(0, 6.3))))
     pts += rng.normal(0, noise, pts.shape) * np.max(np.abs(pts))
-    return pts, draw(st.integers(4, 12))
+    return n, noise, pts, draw(st.integers(4, 12))
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(near_symmetric_polygons())
 def test_rounding_never_yields_a_plan_below_the_floor(case):
-    pts, digits = case
+    n, noise, pts, digits = case
     part = [(float(x), float(y)) for x, y in np.round(pts, digits)]
     try:
         plan = plan_squeeze(part, margin_floor_rad=FLOOR)
     except (MarginBelowFloor, DegeneratePart):
+        assert noise > 0  # a rounded regular polygon always plans, as the exact one does
         return
     assert plan.margin_rad >= FLOOR
+    if noise == 0:
+        assert plan.symmetry % n == 0 and len(plan.steps) == EXACT_LENGTH.get(n, 1)
     verified = verify_squeeze_plan(part, plan, samples=300)
     assert verified.verification["simulation"]["passed"] == 300
 
@@ -256,3 +259,58 @@ def test_a_part_smaller_than_float_spacing_names_the_limit():
     part = [(1e15, 1e15), (1e15 + 0.5, 1e15), (1e15, 1e15 + 0.5)]
     with pytest.raises(DegeneratePart, match="spacing of floats"):
         plan_squeeze(part)
+
+
+# ------------------------------------------------------------------- through the compiler
+
+def _compile(tmp_path, polygon, extra=""):
+    from mplan.compiler.pipeline import compile_file
+
+    path = tmp_path / "p.plan"
+    path.write_text(f"part p {{\n    polygon {polygon}\n}}\ntask t {{\n    squeeze p\n{extra}}}\n")
+    return compile_file(str(path), samples=500)
+
+
+def _text(pts):
+    return " ".join(f"({x!r}, {y!r})" for x, y in pts)
+
+
+def test_compile_plans_a_rounded_pentagon_as_lint_sees_it(tmp_path):
+    result = _compile(tmp_path, _text(regular(5, digits=7)))
+    assert result.ok
+    w501 = [d for d in result.diagnostics if d.code == "W501"]
+    assert len(w501) == 1 and "5-fold" in w501[0].message
+    doc = result.tasks[0].document
+    assert len(doc["steps"]) == 1 and doc["period_deg"] == 36.0
+    assert doc["margin_deg"] >= 0.01
+
+
+def test_compile_reports_a_margin_below_the_floor(tmp_path):
+    result = _compile(tmp_path, "(0, 0) (1000, 0) (500, 866)")
+    errors = [d for d in result.diagnostics if d.is_error]
+    assert [d.code for d in errors] == ["E702"] and not result.tasks
+    assert "0.000546 deg" in errors[0].message and "0.01 deg" in errors[0].message
+    assert "gripper error" in errors[0].hint and "round" in errors[0].hint
+    # a stated gripper error is the floor: this gripper is precise enough
+    ok = _compile(tmp_path, "(0, 0) (1000, 0) (500, 866)", "    gripper error 0.0001 deg\n")
+    assert ok.ok and ok.tasks[0].document["margin_deg"] >= 0.0001
+
+
+def test_a_part_far_from_the_origin_lints_compiles_and_runs(tmp_path):
+    from mplan.compiler.lint import lint_text
+    from mplan.runtime.scripting import run_program
+
+    l_shape = [(0, 0), (40, 0), (40, 10), (10, 10), (10, 30), (0, 30)]
+    far = [(x + 1e9, y + 1e9) for x, y in l_shape]
+    near_result = _compile(tmp_path, _text(l_shape))
+    result = _compile(tmp_path, _text(far))
+    assert result.ok, result.diagnostics
+    assert [d.code for d in result.diagnostics] == [d.code for d in near_result.diagnostics]
+    assert result.tasks[0].document["steps"] == near_result.tasks[0].document["steps"]
+    summary = run_program(result.tasks[0].program, runs=5, nature="adversarial")
+    assert summary.ok
+    # lint's part facts too: convexity and the centre are judged relative to the part
+    text = (f"part p {{\n    polygon {_text(far)}\n    center (1000000035.5, 1000000025.5)\n}}\n"
+            "task t {\n    push p\n}\n")
+    codes = [d.code for d in lint_text(text, "far.plan").diagnostics]
+    assert codes == ["W500", "E502"]
