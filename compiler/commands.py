@@ -165,9 +165,9 @@ def _orientation_report(program, summary, error: float, stated: float, args) -> 
     period = program.period or 2 * math.pi
     dev = orientation_deviations(summary.final_orientations, program.final_orientations, period)
     planned = math.degrees(min(program.final_orientations))
-    return (f"{what}: final orientation spread {math.degrees(float(dev.max() - dev.min())):.4g} "
+    return (f"{what}: final orientation spread {round(math.degrees(float(dev.max() - dev.min())), 9):.4g} "
             f"deg, worst deviation from the planned {planned:.6g} deg (mod "
-            f"{math.degrees(period):.6g}) {math.degrees(float(abs(dev).max())):.4g} deg")
+            f"{math.degrees(period):.6g}) {round(math.degrees(float(abs(dev).max())), 9):.4g} deg")
 
 
 def _duration_report(step_times, steps: int) -> str:

@@ -93,6 +93,22 @@ def test_rounded_regular_plans_verify_on_the_part_as_given(n, digits):
     assert plan.verification["part_model"]["symmetry"] == n
 
 
+@pytest.mark.parametrize("digits", [3, 5, 8])
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_lint_and_both_planners_agree_on_a_rounded_star(digits, clockwise):
+    a = 0.3 + math.pi * np.arange(10) / 5
+    r = np.where(np.arange(10) % 2 == 0, 10.0, 4.0)
+    pts = np.round(np.c_[1 + r * np.cos(a), 2 + r * np.sin(a)], digits)
+    part = [(float(x), float(y)) for x, y in (pts[::-1] if clockwise else pts)]
+    squeeze = verify_squeeze_plan(part, plan_squeeze(part, margin_floor_rad=FLOOR), samples=500)
+    push = verify_push_plan(part, plan_push(part, margin_floor_rad=FLOOR), samples=500)
+    assert rotational_symmetry(part) == squeeze.symmetry == push.symmetry == 5
+    assert math.degrees(squeeze.period_rad) == pytest.approx(36.0)
+    assert math.degrees(push.period_rad) == pytest.approx(72.0)
+    assert len(squeeze.steps) == len(push.steps) == 1
+    assert push.verification["given_part_simulation"]["passed"] == 500
+
+
 def near_regular(n, factor=1.03, digits=None):
     pts = regular(n, 1.0)
     pts[0] = (pts[0][0] * factor, pts[0][1] * factor)
