@@ -51,7 +51,8 @@ from mplan.compiler.solvers.squeeze import (
     _size,
 )
 
-__all__ = ["RadiusFunction", "polygon_centroid", "radius_function", "push_function", "plan_push"]
+__all__ = ["RadiusFunction", "polygon_centroid", "push_model", "radius_function", "push_function",
+           "plan_push"]
 
 
 def polygon_centroid(vertices) -> np.ndarray:
@@ -95,7 +96,7 @@ def _center(vertices, center):
     return polygon_centroid(vertices) if center is None else np.asarray(center, dtype=float)
 
 
-def _push_model(vertices, center):
+def push_model(vertices, center):
     """(model, polygon as planned, centre): relative to the bounding box centre; the
     polygon symmetrized when it is symmetric within its tolerance and has no declared
     centre (a declared centre breaks the symmetry of the mass distribution)."""
@@ -121,7 +122,7 @@ def _push_model(vertices, center):
 
 
 def radius_function(vertices, center=None) -> RadiusFunction:
-    model, _, c = _push_model(vertices, center)
+    model, _, c = push_model(vertices, center)
     return RadiusFunction(model.hull, c)
 
 
@@ -134,7 +135,7 @@ def push_function(vertices, center=None) -> SqueezeFunction:
 def plan_push(vertices, *, center=None, gripper_error_rad: float = 0.0,
               margin_floor_rad: float = 0.0) -> SqueezePlan:
     """Shortest push plan (unverified), same search, margin and floor rules as plan_squeeze."""
-    model, polygon, c = _push_model(vertices, center)
+    model, polygon, c = push_model(vertices, center)
     rf = RadiusFunction(model.hull, c)
     sf = SqueezeFunction(rf.minima, rf.maxima, TWO_PI)
     given = tuple((float(x), float(y)) for x, y in _as_points(vertices))

@@ -275,9 +275,9 @@ def verify_squeeze_plan(vertices, plan: SqueezePlan, *, samples: int = 10000, se
 
 def verify_push_plan(vertices, plan: SqueezePlan, *, center=None, samples: int = 10000, seed: int = 0) -> SqueezePlan:
     """Like :func:`verify_squeeze_plan` for plans from ``plan_push``."""
-    from mplan.compiler.solvers.push import _push_model, push_function
+    from mplan.compiler.solvers.push import push_function, push_model
 
-    model, _, _ = _push_model(vertices, center)
+    model, _, _ = push_model(vertices, center)
     sf = push_function(vertices, center=center)
 
     def sim(v, x, u):
