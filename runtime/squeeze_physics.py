@@ -23,6 +23,14 @@ side decides whether the part keeps turning or comes to rest.  Should the rate
 ever change sign inside a step, the rest angle is refined by bisection on the
 rate.  The final angle is exact up to floating point (no step-size error).
 
+Where the function is positive everywhere (always for the width; for the radius when the
+centre is inside the part) every piece ``w . e(alpha)`` is concave, so along the direction
+of travel the rate of descent only grows inside a piece: the part can only come to rest at
+a contact change.  :meth:`_DescentModel.descend` then jumps straight to the first contact
+change whose far-side rate opposes the motion (a ``searchsorted`` per run), which is the
+same rest angle the stepping loop reaches; the loop remains for the general case.  Models
+are cached per part.
+
 For pushing, ``D`` is replaced by the radius function
 ``R(alpha) = max_i (v_i - c) . e(alpha)`` about the centre of mass ``c``
 (period ``2 pi`` instead of ``pi``).
@@ -35,6 +43,7 @@ like the same part at it.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -126,6 +135,8 @@ class _DescentModel:
         # rate of change d/dalpha of the function at the start and end of each piece
         self.d_start = self._rate(np.arange(len(w)), lifted[:-1])
         self.d_end = self._rate(np.arange(len(w)), lifted[1:])
+        up, down = self._rest_kinks()
+        self._jumps = (up, down) if self.concave and len(up) and len(down) else None
 
     def _rate(self, piece, alpha):
         w = self.w[piece]
@@ -137,17 +148,59 @@ class _DescentModel:
         proj = np.cos(a)[:, None] * self.hull[None, :, 0] + np.sin(a)[:, None] * self.hull[None, :, 1]
         return proj.max(axis=1) - proj.min(axis=1)
 
+    @property
+    def concave(self) -> bool:
+        """Every piece is a positive sinusoid shorter than pi (so concave)."""
+        lengths = np.diff(self.lifted)
+        ends = np.concatenate([self._value(np.arange(len(self.w)), self.lifted[:-1]),
+                               self._value(np.arange(len(self.w)), self.lifted[1:])])
+        return bool(np.all(lengths < math.pi) and np.all(ends > self.tol))
+
+    def _value(self, piece, alpha):
+        w = self.w[piece]
+        return w[:, 0] * np.cos(alpha) + w[:, 1] * np.sin(alpha)
+
     def descend(self, alpha0: np.ndarray) -> np.ndarray:
         """Quasi-static descent from each alpha0; returns the rest angles (continuous lift)."""
-        kinks, lifted, period, tol = self.kinks, self.lifted, self.period, self.tol
-        npieces = len(kinks)
+        if self._jumps is not None:
+            return self._jump(alpha0)
+        return self._step(alpha0)
+
+    def _start(self, alpha0):
+        """(lap, position in [kinks[0], kinks[0] + period), piece, direction of travel)."""
+        kinks, period = self.kinks, self.period
         alpha0 = np.asarray(alpha0, dtype=float)
         lap = np.floor((alpha0 - kinks[0]) / period)
         pos = alpha0 - lap * period
-        piece = np.clip(np.searchsorted(kinks, pos, side="right") - 1, 0, npieces - 1)
-        rate0 = self._rate(piece, pos)
+        piece = np.clip(np.searchsorted(kinks, pos, side="right") - 1, 0, len(kinks) - 1)
         # move against the gradient; at an exact maximum (rate 0) turn towards +alpha
-        direction = np.where(rate0 > 0, -1.0, 1.0)
+        direction = np.where(self._rate(piece, pos) > 0, -1.0, 1.0)
+        return lap, pos, piece, direction
+
+    def _rest_kinks(self):
+        """Kinks where a part turning towards +alpha (-alpha) comes to rest: the far-side
+        rate opposes the motion.  Kink j is the start of piece j."""
+        n = len(self.kinks)
+        up = np.flatnonzero(self.d_start > self.tol)
+        down = np.flatnonzero(-self.d_end[(np.arange(n) - 1) % n] > self.tol)
+        return up, down
+
+    def _jump(self, alpha0) -> np.ndarray:
+        lap, _, piece, direction = self._start(alpha0)
+        up, down = self._jumps
+        n = len(self.kinks)
+        k = np.searchsorted(up, piece + 1, side="left")
+        j_up = np.where(k < len(up), up[np.minimum(k, len(up) - 1)], up[0] + n)
+        k = np.searchsorted(down, piece, side="right") - 1
+        j_down = np.where(k >= 0, down[np.maximum(k, 0)], down[-1] - n)
+        j = np.where(direction > 0, j_up, j_down)
+        return self.kinks[j % n] + (j // n + lap) * self.period
+
+    def _step(self, alpha0: np.ndarray) -> np.ndarray:
+        """The stepping descent: rotation steps of at most MAX_STEP, kink by kink."""
+        kinks, lifted, period, tol = self.kinks, self.lifted, self.period, self.tol
+        npieces = len(kinks)
+        lap, pos, piece, direction = self._start(alpha0)
         active = np.ones(alpha0.shape, dtype=bool)
         max_iter = 4 * (npieces + int(period / MAX_STEP) + 10)
         for _ in range(max_iter):
@@ -211,7 +264,14 @@ def _relative(vertices):
 
 
 def _model(vertices, period, center=None) -> _DescentModel:
-    origin, rel = _relative(vertices)
+    pts = np.ascontiguousarray(vertices, dtype=float)
+    c = None if center is None else tuple(float(v) for v in np.asarray(center, dtype=float))
+    return _cached_model(pts.tobytes(), pts.shape, float(period), c)
+
+
+@lru_cache(maxsize=32)
+def _cached_model(data: bytes, shape, period: float, center) -> _DescentModel:
+    origin, rel = _relative(np.frombuffer(data, dtype=float).reshape(shape))
     c = None if center is None else np.asarray(center, dtype=float) - origin
     return _DescentModel(convex_hull(rel), period, c)
 

@@ -6,6 +6,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mplan.runtime import squeeze_physics as sp
 
@@ -132,3 +134,47 @@ def test_push_radius_descent():
     # the L-shaped part pushes about its own (non-hull) centroid
     ell = [(0, 0), (3, 0), (3, 1), (1, 1), (1, 2), (0, 2)]
     assert np.allclose(sp.polygon_centroid(ell), [1.25, 0.75])  # (3 * (1.5, .5) + (.5, 1.5)) / 4
+
+
+# ---- the jump to the rest kink against the stepping descent -------------------------------
+
+
+@st.composite
+def _parts_and_starts(draw):
+    n = draw(st.integers(3, 40))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0, 2 * math.pi, n))
+    pts = np.c_[rng.uniform(0.3, 3) * np.cos(ang), np.sin(ang)] + rng.uniform(-5, 5, 2)
+    return pts, rng.uniform(-20, 20, 300), draw(st.booleans())
+
+
+@settings(max_examples=120, deadline=None)
+@given(_parts_and_starts())
+def test_jump_descent_equals_the_stepping_descent(case):
+    pts, alpha0, push = case
+    try:
+        hull = sp.convex_hull(pts)
+    except ValueError:
+        return
+    if push:  # a random centre strictly inside: a convex combination of hull vertices
+        weights = np.random.default_rng(len(hull)).dirichlet(np.ones(len(hull)))
+        model = sp._DescentModel(hull, 2 * math.pi, weights @ hull)
+    else:
+        model = sp._DescentModel(hull, math.pi)
+    assert model._jumps is not None  # width, radius about an inside centre: concave pieces
+    assert np.allclose(model._jump(alpha0), model._step(alpha0), rtol=0, atol=1e-9)
+
+
+def test_models_are_cached_per_part():
+    part = [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (0.3, 1.4)]
+    assert sp._model(part, math.pi) is sp._model(np.array(part), math.pi)
+    assert sp._model(part, math.pi) is not sp._model(part, 2 * math.pi, center=(1.0, 0.5))
+
+
+def test_radius_about_an_outside_centre_uses_the_stepping_descent():
+    hull = sp.convex_hull([(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (0.0, 1.0)])
+    model = sp._DescentModel(hull, 2 * math.pi, np.array([5.0, 0.5]))
+    assert model._jumps is None
+    rest = model.descend(np.linspace(0, 6, 50))
+    assert np.all(np.isfinite(rest))
