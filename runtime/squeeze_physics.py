@@ -75,6 +75,8 @@ def convex_hull(vertices) -> np.ndarray:
         raise ValueError("a part needs at least three (x, y) vertices")
     if not np.isfinite(pts).all():
         raise ValueError("part vertices must be finite")
+    scale = _exact_scale(pts)  # work in units of a power of two: exact, and no overflow
+    pts = pts / scale
     size = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
     if size == 0.0:
         raise ValueError("part has zero size")
@@ -100,7 +102,13 @@ def convex_hull(vertices) -> np.ndarray:
     hull = np.array(lower[:-1] + upper[:-1], dtype=float)
     if len(hull) < 3:
         raise ValueError("part is degenerate (collinear vertices)")
-    return hull
+    return hull * scale
+
+
+def _exact_scale(pts: np.ndarray) -> float:
+    """A power of two at least the largest coordinate (dividing by it is exact)."""
+    m = float(np.max(np.abs(pts)))
+    return math.ldexp(1.0, min(math.frexp(m)[1], 1023)) if m > 0 else 1.0
 
 
 class _DescentModel:
@@ -259,7 +267,7 @@ def _relative(vertices):
     pts = np.asarray(vertices, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
         raise ValueError("a part needs at least three (x, y) vertices")
-    origin = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    origin = 0.5 * pts.min(axis=0) + 0.5 * pts.max(axis=0)  # (the sum may overflow)
     return origin, pts - origin
 
 
@@ -308,7 +316,9 @@ def simulate_squeeze(vertices, orientation_rad: float, angle_rad: float) -> floa
 
 def polygon_centroid(vertices) -> np.ndarray:
     """Area centroid of the (simple) polygon as given, not of its hull."""
-    origin, p = _relative(vertices)
+    origin, rel = _relative(vertices)
+    scale = _exact_scale(rel)  # exact rescaling: no overflow
+    p = rel / scale
     q = np.roll(p, -1, axis=0)
     cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
     area = cross.sum() / 2
@@ -316,7 +326,7 @@ def polygon_centroid(vertices) -> np.ndarray:
         raise ValueError("polygon has zero area")
     cx = ((p[:, 0] + q[:, 0]) * cross).sum() / (6 * area)
     cy = ((p[:, 1] + q[:, 1]) * cross).sum() / (6 * area)
-    return np.array([cx, cy]) + origin
+    return np.array([cx, cy]) * scale + origin
 
 
 def simulate_push_many(vertices, orientations, angle, center=None) -> np.ndarray:

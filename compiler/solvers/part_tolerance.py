@@ -43,6 +43,7 @@ __all__ = [
     "written_quantum",
     "part_tolerance",
     "centred",
+    "exact_scale",
     "Symmetry",
     "corners",
     "cyclic_symmetry",
@@ -104,15 +105,23 @@ def part_tolerance(points) -> PartTolerance:
     quantum = written_quantum(p.ravel().tolist())
     magnitude = float(np.max(np.abs(p))) if p.size else 0.0
     float_quantum = float(np.spacing(magnitude))
-    size = float(np.hypot(*(p.max(axis=0) - p.min(axis=0))))
+    span = 0.5 * p.max(axis=0) - 0.5 * p.min(axis=0)  # halves: the span may overflow
+    size = 2.0 * float(np.hypot(*span)) if np.all(span <= 0.25 * np.finfo(float).max) else math.inf
     length = max(math.sqrt(2.0) * max(quantum, float_quantum), REL_TOL * size)
     return PartTolerance(quantum, float_quantum, size, length)
+
+
+def exact_scale(points) -> float:
+    """A power of two at least the largest coordinate: dividing by it is exact and keeps
+    products of coordinates (areas, cross products) from overflowing."""
+    m = float(np.max(np.abs(np.asarray(points, dtype=float))))
+    return math.ldexp(1.0, min(math.frexp(m)[1], 1023)) if m > 0 else 1.0
 
 
 def centred(points) -> tuple[np.ndarray, np.ndarray]:
     """(origin, points - origin) with the origin at the centre of the bounding box."""
     p = np.asarray(points, dtype=float)
-    origin = 0.5 * (p.min(axis=0) + p.max(axis=0))
+    origin = 0.5 * p.min(axis=0) + 0.5 * p.max(axis=0)  # (the sum may overflow)
     return origin, p - origin
 
 
@@ -122,8 +131,9 @@ def corners(points) -> np.ndarray:
     p = p[np.any(p != np.roll(p, 1, axis=0), axis=1)]
     if len(p) < 3:
         return p
-    a, c = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
-    u, v = p - a, c - p
+    g = p / exact_scale(p)  # exact, and differences cannot overflow
+    a, c = np.roll(g, 1, axis=0), np.roll(g, -1, axis=0)
+    u, v = g - a, c - g
     cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
     scale = np.hypot(*u.T) * np.hypot(*v.T)
     return p[np.abs(cross) > 1e-12 * np.maximum(scale, 1e-300)]
@@ -132,9 +142,12 @@ def corners(points) -> np.ndarray:
 def rotational_symmetry(points) -> Symmetry:
     """The symmetry of a polygon (collinear vertices dropped) within its part tolerance:
     the one decision lint and the planners share."""
+    tol = part_tolerance(points)
     origin, rel = centred(points)
+    if not math.isfinite(tol.size):  # beyond floats: nothing can be decided
+        return Symmetry(1, origin, 0.0)
     ring = corners(rel)
-    sym = cyclic_symmetry(ring, part_tolerance(points), origin)
+    sym = cyclic_symmetry(ring, tol, origin)
     return Symmetry(sym.order, sym.centre + origin, sym.residual)
 
 
@@ -152,7 +165,7 @@ class Symmetry:
 
 def _turn(p: np.ndarray) -> float:
     """+1 for a counter-clockwise vertex order, -1 for clockwise."""
-    q = p - p.mean(axis=0)
+    q = (p - p.mean(axis=0)) / exact_scale(p)
     area2 = float(np.sum(q[:, 0] * np.roll(q[:, 1], -1) - np.roll(q[:, 0], -1) * q[:, 1]))
     return 1.0 if area2 >= 0 else -1.0
 

@@ -32,6 +32,7 @@ from mplan.compiler.solvers.part_tolerance import (
     centred,
     corners,
     cyclic_symmetry,
+    exact_scale,
     part_tolerance,
     symmetrize,
 )
@@ -43,6 +44,7 @@ from mplan.compiler.solvers.squeeze import (
     SqueezeFunction,
     SqueezePlan,
     _as_points,
+    _check_size,
     _extrema,
     _make_plan,
     _pieces,
@@ -57,7 +59,9 @@ __all__ = ["RadiusFunction", "polygon_centroid", "push_model", "radius_function"
 
 def polygon_centroid(vertices) -> np.ndarray:
     """Area centroid of the simple polygon with these vertices (in order)."""
-    origin, p = centred(_as_points(vertices))  # relative: exact far from the origin
+    origin, rel = centred(_as_points(vertices))  # relative: exact far from the origin
+    scale = exact_scale(rel)  # exact rescaling: no overflow for huge parts
+    p = rel / scale
     q = np.roll(p, -1, axis=0)
     cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
     area = 0.5 * float(cross.sum())
@@ -66,7 +70,8 @@ def polygon_centroid(vertices) -> np.ndarray:
         raise DegeneratePart("polygon has zero area: no centre of mass")
     cx = float(((p[:, 0] + q[:, 0]) * cross).sum()) / (6 * area)
     cy = float(((p[:, 1] + q[:, 1]) * cross).sum()) / (6 * area)
-    return np.array([cx, cy]) + origin
+    return np.array([cx, cy]) * scale + origin
+
 
 
 class RadiusFunction:
@@ -102,6 +107,7 @@ def push_model(vertices, center):
     centre (a declared centre breaks the symmetry of the mass distribution)."""
     pts = _as_points(vertices)
     tol = part_tolerance(pts)
+    _check_size(tol)
     origin, rel = centred(pts)
     polygon = rel
     sym_order, shift = 1, 0.0

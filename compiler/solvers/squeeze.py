@@ -34,6 +34,7 @@ from .part_tolerance import (
     PartTolerance,
     centred,
     cyclic_symmetry,
+    exact_scale,
     part_tolerance,
     symmetrize,
 )
@@ -148,21 +149,32 @@ def _size(pts: np.ndarray) -> float:
     return float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
 
 
-def _relative_hull(rel: np.ndarray, tol: PartTolerance) -> np.ndarray:
-    """CCW hull of points already relative to the part's centre; raises DegeneratePart."""
+def _check_size(tol: PartTolerance) -> None:
+    """The part's size is one floating point can work with; raises DegeneratePart."""
     if tol.size == 0.0:
         raise DegeneratePart("part is degenerate: all vertices coincide")
+    if not math.isfinite(tol.size):
+        raise DegeneratePart("the part's coordinates span more than 9e307, too close to the "
+                             "largest float (1.8e308) to compute with")
     if tol.size <= 64.0 * tol.float_quantum:
         raise DegeneratePart(
             f"part is degenerate: its size {tol.size:.3g} is within 64 float steps of "
             f"{tol.float_quantum:.3g}, the spacing of floats at its coordinates: move it "
             f"closer to the origin")
+
+
+def _relative_hull(rel: np.ndarray, tol: PartTolerance) -> np.ndarray:
+    """CCW hull of points already relative to the part's centre; raises DegeneratePart."""
+    _check_size(tol)
     try:
         h = physics_convex_hull(rel)
     except ValueError:
         raise DegeneratePart("part is degenerate: its vertices are collinear (zero area)") from None
-    area = 0.5 * float(np.sum(h[:, 0] * np.roll(h[:, 1], -1) - np.roll(h[:, 0], -1) * h[:, 1]))
-    if area <= max(REL_TOL * tol.size, 64.0 * tol.float_quantum) * tol.size:
+    s = exact_scale(h)  # areas in units of s**2: no overflow
+    g = h / s
+    area = 0.5 * float(np.sum(g[:, 0] * np.roll(g[:, 1], -1) - np.roll(g[:, 0], -1) * g[:, 1]))
+    if area <= max(REL_TOL * tol.size, 64.0 * tol.float_quantum) * (tol.size / s) / s:
+        area *= s * s
         raise DegeneratePart(f"part is degenerate: zero area (area {area:.3g} for size "
                              f"{tol.size:.3g}, coordinates known to {tol.float_quantum:.3g})")
     return h

@@ -330,3 +330,23 @@ def test_a_part_far_from_the_origin_lints_compiles_and_runs(tmp_path):
             "task t {\n    push p\n}\n")
     codes = [d.code for d in lint_text(text, "far.plan").diagnostics]
     assert codes == ["W500", "E502"]
+
+
+@pytest.mark.parametrize("scale", [1e-150, 1e150, 2.0**1000])
+def test_extreme_scales_plan_like_unit_parts(scale):
+    """Areas and cross products are taken in units of a power of two: no overflow."""
+    part = [(0.0, 0.0), (1.0, 0.0), (0.3, 1.0)]
+    big = [(x * scale, y * scale) for x, y in part]
+    with np.errstate(all="raise"):
+        plan = verify_squeeze_plan(big, plan_squeeze(big), samples=300)
+        push = verify_push_plan(big, plan_push(big), samples=300)
+    assert plan.angles_deg == pytest.approx(plan_squeeze(part).angles_deg, abs=1e-6)
+    assert push.angles_deg == pytest.approx(plan_push(part).angles_deg, abs=1e-6)
+
+
+def test_a_span_beyond_floats_is_named():
+    part = [(0.0, -1e308), (42.0, 0.0), (84.0, 0.0)]
+    for planner in (plan_squeeze, plan_push):
+        with pytest.raises(DegeneratePart, match="9e307"):
+            planner(part)
+    assert rotational_symmetry(part) == 1
