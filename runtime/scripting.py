@@ -29,6 +29,8 @@ class RunSummary:
     successes: int = 0
     step_times: list[list[float]] = field(default_factory=list)  # per run, per step
     errors: list[str] = field(default_factory=list)
+    #: squeeze / push: the true final orientation of each run, when the robot reports one
+    final_orientations: list[float] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -69,7 +71,7 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
                 robot_factory: Callable[[], object] | None = None, dt: float | None = None,
                 max_time: float | None = None, on_run: Callable[[int, dict], None] | None = None,
                 call_timeout: float | None = DEFAULT_CALL_TIMEOUT,
-                script_timeout: float | None = None) -> RunSummary:
+                script_timeout: float | None = None, gripper_error: float = 0.0) -> RunSummary:
     """Execute `runs` times, each with a fresh robot; `on_run(n, record)` after each run
     (runs are numbered from 1; run n uses seed `seed + n - 1`).
 
@@ -77,7 +79,8 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
     factory raising or timing out, a reading that is not two finite numbers and a bool) is
     recorded with its error and the next run goes on. `call_timeout` bounds each call of a
     `robot_factory` robot in wall-clock seconds, `script_timeout` all runs together (runs not
-    started in time fail)."""
+    started in time fail). `gripper_error`: the simulator's nature turns every squeeze / push
+    by up to this angle."""
     if seed < 0:
         raise ValueError(f"seed must be at least 0, not {seed}")
     default_dt, default_max = default_timing(program)
@@ -95,7 +98,8 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
                 raise RobotFault(f"not started: the script's time limit of {script_timeout:g} s "
                                  "is used up")
             robot = (_new_robot(robot_factory, watchdog, program) if robot_factory
-                     else Simulator(program, nature=nature, seed=run_seed))
+                     else Simulator(program, nature=nature, seed=run_seed,
+                                    gripper_error=gripper_error))
             result = execute(program, robot, dt=dt, max_time=max_time, trace=events.append,
                              watchdog=watchdog)
         except ExecutionError as e:
@@ -107,6 +111,11 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
             record.update(ok=bool(result.goal_certain), steps=[_step_record(s) for s in result.steps])
             summary.step_times.append(times)
             summary.successes += bool(result.goal_certain)
+            # the true final orientation is known of the built-in simulator only
+            true_orientation = None if robot_factory else getattr(robot, "orientation", None)
+            if program.kind != "reach" and isinstance(true_orientation, float):
+                record["final_orientation_rad"] = true_orientation
+                summary.final_orientations.append(true_orientation)
         record["events"] = len(events)
         summary.runs += 1
         if on_run:
