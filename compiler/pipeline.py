@@ -152,8 +152,9 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
     from .verify import reach as reach_verify
 
     scene = plan.scene(task.scene.text)
-    world = scene_world(scene)
-    start, goal = start_geometry(task), goal_geometry(task)
+    world = scene_world(scene).localized()  # plan, verify and run in the scene's local frame
+    start_abs, goal_abs = start_geometry(task), goal_geometry(task)
+    start, goal = world.to_local(start_abs), world.to_local(goal_abs)
     try:
         result = preimage.plan_reach(world, start, goal, directions_rad=task.direction_angles(),
                                      max_steps=task.step_limit(), termination=task.termination())
@@ -174,14 +175,14 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
         "name": task.name.text,
         "kind": "reach",
         "scene": scene.name.text,
-        "start": mapping(start),
-        "goal": mapping(goal),
+        "start": mapping(start_abs),
+        "goal": mapping(goal_abs),
         "steps": [{
             "action": "move",
             "direction_deg": _deg(s.direction_rad),
             "termination": _termination(s, world),
-            "subgoal": mapping(s.subgoal),
-            "preimage": mapping(s.preimage),
+            "subgoal": mapping(world.to_world(s.subgoal)),
+            "preimage": mapping(world.to_world(s.preimage)),
         } for s in verified.steps],
         "verification": verified.verification,
     }

@@ -499,7 +499,7 @@ def simulate(
             touched[i] = True
         while not (touched is not None and touched[i]) and t < max_time:
             v, hold = nat.choose(world, p, contact)
-            hold = min(max(hold, 1e-9 * max(world.size, 1.0)), max_time - t)
+            hold = min(max(hold, world.tolerance), max_time - t)
             pts, contact, is_stuck = _advance(world, p, contact, v, hold, nature == "adversarial")
             if stop_buf is not None:
                 hit = _first_touch(pts, stop_buf)

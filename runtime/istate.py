@@ -93,9 +93,10 @@ class PositionIState:
         return self.region.is_empty
 
     def sense(self, reading_position) -> PositionIState:
-        """Intersect with the (circumscribed) sensing disc about the reading."""
+        """Intersect with the (circumscribed) sensing disc about the reading (world coordinates)."""
         r = self.world.sensing_error + slack(self.world)
-        return PositionIState(self.world, self.region.intersection(safe_disc(reading_position, r)))
+        center = self.world.to_local_xy(reading_position)
+        return PositionIState(self.world, self.region.intersection(safe_disc(center, r)))
 
     def project(self, dt: float, u: float, *, moving: bool, reachable: BaseGeometry | None = None,
                 reading_position=None) -> PositionIState:
@@ -112,7 +113,8 @@ class PositionIState:
         eps = slack(w)
         region = safe_buffer(self.region, dt + eps) if moving else self.region
         if reading_position is not None:  # the small disc first: it keeps every overlay small
-            region = region.intersection(safe_disc(reading_position, w.sensing_error + eps))
+            center = w.to_local_xy(reading_position)  # readings are in world coordinates
+            region = region.intersection(safe_disc(center, w.sensing_error + eps))
         if moving:
             region = clip(region, fixed_buffer(w.free_space, eps))
             if reachable is not None:
@@ -122,7 +124,9 @@ class PositionIState:
         return PositionIState(w, region)
 
     def update(self, reading, dt: float, u: float, reachable: BaseGeometry | None = None) -> PositionIState:
-        """Project over the interval, intersected with the reading's sensing disc."""
+        """Project over the interval, intersected with the reading's sensing disc. The region
+        and every geometry are in the world's local frame; the reading is in world
+        coordinates."""
         return self.project(dt, u, moving=reading.moving, reachable=reachable,
                             reading_position=reading.position)
 

@@ -161,6 +161,7 @@ def _world_to_literal(w: World) -> dict:
         "control_error_deg": math.degrees(w.control_error),
         "control_error_rad": float(w.control_error),
         "sensing_error": float(w.sensing_error),
+        "origin": [float(w.origin[0]), float(w.origin[1])],
     }
 
 
@@ -171,6 +172,7 @@ def _world_from_literal(d: dict) -> World:
         friction_coefficient=float(d.get("friction_coefficient", 0.0)),
         control_error=_angle(d, "control_error") or 0.0,
         sensing_error=float(d.get("sensing_error", 0.0)),
+        origin=tuple(float(c) for c in d.get("origin", (0.0, 0.0))),
     )
 
 

@@ -2,7 +2,9 @@
 
 Reach programs: keeps a true position (uniform in the start region unless `start` is given)
 and moves it exactly with `compliant` under a nature choosing the actual direction in the
-control cone; readings carry sensing noise of norm <= epsilon. Squeeze programs: keeps a true
+control cone; readings carry sensing noise of norm <= epsilon. The true `position` (and a
+given `start`) are in the world's local frame; readings are in world coordinates (local +
+`world.origin`), as a real robot's would be. Squeeze programs: keeps a true
 part orientation (uniform at random unless given) and applies the squeeze physics.
 
 Natures (seeded, reproducible):
@@ -106,11 +108,11 @@ class Simulator:
         moved = False
         left = float(duration)
         events = 0
-        while left > 1e-15:
+        while left > 1e-12 * duration:
             events += 1
             if self._hold_left <= 0.0 or self.nature == "adversarial":
                 self._v, self._hold_left = nat.choose(w, self.position, self.contact)
-                self._hold_left = max(self._hold_left, 1e-9 * max(w.size, 1.0))
+                self._hold_left = max(self._hold_left, w.tolerance)
             seg = min(self._hold_left, left)
             pts, self.contact, stuck = _advance(w, self.position, self.contact, self._v, seg,
                                                 self.nature == "adversarial")
@@ -130,7 +132,7 @@ class Simulator:
             if events > 100000:
                 break
         self.history.append((self.time, *self.position))
-        return Reading(self._sense(), moved)
+        return Reading(w.to_world_xy(self._sense()), moved)  # readings in world coordinates
 
     def _sense(self) -> tuple[float, float]:
         eps = self.world.sensing_error
@@ -142,7 +144,7 @@ class Simulator:
             dx, dy = q.x - x, q.y - y
             d = math.hypot(dx, dy)
             r = eps * (1 - 1e-9)
-            if d > 1e-12:
+            if d > 0.0:
                 return (x + r * dx / d, y + r * dy / d) if d > r else (q.x, q.y)
         r = eps * math.sqrt(float(self.rng.random()))
         a = float(self.rng.uniform(0, 2 * math.pi))

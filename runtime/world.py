@@ -3,15 +3,24 @@
 Plain data plus the derived free space and its boundary edges. Shared by the planner, the
 verifier, the simulator and the interpreter, so it lives in the runtime (the bottom floor).
 Angles are radians; lengths are in the scene's units.
+
+Frame. A world's `bounds` and `obstacles` (and every geometry computed with it: start, goal,
+subgoals, I-states) are in its *local* coordinates; world (robot) coordinates are local +
+`origin`. The compiler moves a scene far from the origin to a local frame centred on it
+(`frame_origin`, `World.localized`), so that shapely/GEOS works on small numbers: far from the
+origin its overlays lose pieces of sets whose size is a few float steps there. Only robot
+readings and what people read are in world coordinates. Scale is not changed: every tolerance
+is relative to the scene's size (`tolerance`), so the same scene at any scale plans alike.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import shapely
+import shapely.affinity
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
@@ -20,6 +29,38 @@ Point2 = tuple[float, float]
 
 #: Geometric tolerance, as a fraction of the scene's size (the diagonal of the bounds).
 RELATIVE_TOLERANCE = 1e-9
+#: ... and at least this many float steps (ulps) of the scene's world coordinates: a reading or
+#: an input coordinate is known no better than that, so no decision may hinge on less.
+RESOLUTION_ULPS = 16
+#: The largest tolerance a scene may need, as a fraction of its size: beyond it (a scene too
+#: small for the magnitude of its coordinates) lint rejects the scene (E415).
+MAX_RELATIVE_TOLERANCE = 1e-6
+#: A scene is moved to a local frame when its coordinates exceed this many times its size.
+LOCAL_FRAME_RATIO = 1e3
+
+
+def coordinate_magnitude(bounds, origin=(0.0, 0.0)) -> float:
+    """The largest absolute world coordinate of the bounds box."""
+    x0, y0, x1, y1 = bounds
+    return max(abs(x0 + origin[0]), abs(x1 + origin[0]), abs(y0 + origin[1]), abs(y1 + origin[1]))
+
+
+def resolution_tolerance(magnitude: float) -> float:
+    """RESOLUTION_ULPS float steps at coordinates of this magnitude."""
+    return RESOLUTION_ULPS * math.ulp(magnitude)
+
+
+def frame_origin(bounds) -> Point2:
+    """Where the local frame of a scene with these (world) bounds puts its origin: (0, 0) for
+    a scene near the origin, else the centre of the bounds rounded to a multiple of a power of
+    two q >= the scene's size. Such a q is a multiple of the float step of every coordinate of
+    the scene, so translating an input coordinate by the origin is exact (no rounding)."""
+    x0, y0, x1, y1 = bounds
+    size = math.hypot(x1 - x0, y1 - y0)
+    if not size > 0 or coordinate_magnitude(bounds) <= LOCAL_FRAME_RATIO * size:
+        return (0.0, 0.0)
+    q = 2.0 ** math.ceil(math.log2(size))
+    return (round((x0 + x1) / 2 / q) * q, round((y0 + y1) / 2 / q) * q)
 
 
 @dataclass(frozen=True)
@@ -71,6 +112,7 @@ class World:
     friction_coefficient: float = 0.0  # Coulomb mu
     control_error: float = 0.0  # half-angle theta of the cone of actual directions, radians
     sensing_error: float = 0.0  # radius epsilon of the sensing disc
+    origin: Point2 = (0.0, 0.0)  # world coordinates of the local (0, 0): world = local + origin
 
     @property
     def friction_angle(self) -> float:
@@ -84,7 +126,46 @@ class World:
 
     @property
     def tolerance(self) -> float:
-        return RELATIVE_TOLERANCE * max(self.size, 1.0)
+        """The one geometric tolerance of the scene: RELATIVE_TOLERANCE of its size, and at
+        least RESOLUTION_ULPS float steps of its world coordinates. Every other tolerance of
+        planner, verifier and runtime is a fixed multiple of it."""
+        return max(RELATIVE_TOLERANCE * self.size,
+                   resolution_tolerance(coordinate_magnitude(self.bounds, self.origin)))
+
+    # ---- frames
+    def localized(self) -> World:
+        """This world in its local frame (`frame_origin` of its world bounds); itself if that
+        frame is the one it already has."""
+        ox, oy = self.origin
+        x0, y0, x1, y1 = self.bounds
+        world_bounds = (x0 + ox, y0 + oy, x1 + ox, y1 + oy)
+        nx, ny = frame_origin(world_bounds)
+        if (nx, ny) == (ox, oy):
+            return self
+        dx, dy = nx - ox, ny - oy
+        return replace(
+            self, bounds=(x0 - dx, y0 - dy, x1 - dx, y1 - dy),
+            obstacles=tuple((name, tuple((x - dx, y - dy) for x, y in coords))
+                            for name, coords in self.obstacles),
+            origin=(nx, ny))
+
+    def to_local(self, geom):
+        """A world-coordinate geometry in this world's frame."""
+        if self.origin == (0.0, 0.0) or geom is None:
+            return geom
+        return shapely.affinity.translate(geom, -self.origin[0], -self.origin[1])
+
+    def to_world(self, geom):
+        """A geometry of this world's frame in world coordinates."""
+        if self.origin == (0.0, 0.0) or geom is None:
+            return geom
+        return shapely.affinity.translate(geom, self.origin[0], self.origin[1])
+
+    def to_local_xy(self, p) -> Point2:
+        return (float(p[0]) - self.origin[0], float(p[1]) - self.origin[1])
+
+    def to_world_xy(self, p) -> Point2:
+        return (float(p[0]) + self.origin[0], float(p[1]) + self.origin[1])
 
     @cached_property
     def obstacle_union(self):
