@@ -61,6 +61,7 @@ CODES: dict[str, Code] = {c.code: c for c in [
     Code("E412", _E, "goal edge not on the boundary of the free space", "goal edge (1, 1) (2, 1)"),
     Code("E413", _E, "goal region outside the free space", "goal region disc (50, 50) 1"),
     Code("E414", _E, "empty free space", "obstacle all box (0,0) (10,10)"),
+    Code("E415", _E, "scene too small for the precision of its coordinates", "bounds (1e12, 1e12) (1000000000100, 1000000000080)"),
     Code("W500", _W, "non-convex part: the squeeze acts on its convex hull", "polygon (0,0) (2,0) (2,1) (1,1) (1,2) (0,2)"),
     Code("W501", _W, "rotationally symmetric part: orientation is known only up to its symmetry", "polygon (0,0) (1,0) (1,1) (0,1)"),
     Code("E502", _E, "center outside the part", "center (5, 5)"),

@@ -9,7 +9,7 @@ a failed compile is ever written.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from shapely.geometry import mapping
 
@@ -160,17 +160,20 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
                                      max_steps=task.step_limit(), termination=task.termination())
         verified = reach_verify.verify_reach_plan(world, start, goal, result,
                                                   runs_per_step=runs_per_step, seed=seed)
+        program = Program(
+            task=task.name.text, kind="reach",
+            steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable)
+                        for s in verified.steps),
+            world=world, start=start, goal=goal, verification=verified.verification,
+        )
+        execution = reach_verify.verify_execution(program, seed=seed)
     except preimage.NoPlan as e:
         raise PlanningFailure("E700", f"no plan for task '{task.name.text}': {e}") from e
     except reach_verify.VerificationFailed as e:
         raise PlanningFailure("E701", f"the plan for task '{task.name.text}' failed "
                                       f"verification: {e}") from e
-    program = Program(
-        task=task.name.text, kind="reach",
-        steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable)
-                    for s in verified.steps),
-        world=world, start=start, goal=goal, verification=verified.verification,
-    )
+    verified = replace(verified, verification={**verified.verification, "execution": execution})
+    program = replace(program, verification=verified.verification)
     document = {
         "name": task.name.text,
         "kind": "reach",

@@ -8,6 +8,8 @@ from functools import lru_cache
 from shapely.geometry import LinearRing, LineString, Polygon
 from shapely.validation import explain_validity
 
+from mplan.runtime.world import MAX_RELATIVE_TOLERANCE, MIN_SCENE_SIZE, coordinate_magnitude
+
 from ..diagnostics import Diagnostic
 from ..geometry import scene_world, shape_geometry
 from ..model import BoxShape, DiscShape, GoalEdge, GoalRegion, PlanFile, PointShape, PolygonShape
@@ -57,9 +59,10 @@ def _polygon_problem(coords) -> tuple[str, str] | None:
 
 
 def _scale(coords) -> float:
+    """The larger extent of the coordinates (no floor at 1: tolerances scale with the scene)."""
     xs = [c[0] for c in coords]
     ys = [c[1] for c in coords]
-    return max(max(xs) - min(xs), max(ys) - min(ys), 1.0)
+    return max(max(xs) - min(xs), max(ys) - min(ys))
 
 
 @rule
@@ -140,7 +143,7 @@ class _SceneGeometry:
     often repeats one geometry with other frictions and errors; shapely work is the cost)."""
 
     def __init__(self, scene):
-        self.world = scene_world(scene)
+        self.world = scene_world(scene).localized()  # the planner's frame
         self.free = self.world.free_space
         self.tol = self.world.tolerance
         self.size = self.world.size
@@ -177,9 +180,27 @@ def scene_geometry(scene) -> _SceneGeometry:
     return g
 
 
+def precision_problem(scene) -> tuple[str, str] | None:
+    """(why, hint) when a scene's size is below what doubles resolve, else None: its tolerance
+    (RESOLUTION_ULPS float steps of its coordinates) must stay within MAX_RELATIVE_TOLERANCE of
+    its size, and the size must be at least MIN_SCENE_SIZE (areas must not underflow)."""
+    world = scene_world(scene)
+    size, magnitude = world.size, coordinate_magnitude(world.bounds)
+    if size < MIN_SCENE_SIZE:
+        return (f"its size {size:.3g} is below {MIN_SCENE_SIZE:g}, the smallest scene whose areas "
+                f"and tolerances doubles represent", "use smaller units (`units`) for this scene")
+    if world.tolerance > MAX_RELATIVE_TOLERANCE * size:
+        return (f"at coordinates up to {magnitude:.3g} a double resolves only "
+                f"{math.ulp(magnitude):.3g}, so a scene there must be at least "
+                f"{world.tolerance / MAX_RELATIVE_TOLERANCE:.3g} wide, not {size:.3g}",
+                "move the scene nearer the origin (subtract a common offset from its "
+                "coordinates); see docs/language.md, 'Numbers'")
+    return None
+
+
 @rule
 class SceneGeometry(Rule):
-    codes = ("E208", "E410", "E414")
+    codes = ("E208", "E410", "E414", "E415")
 
     def check(self, plan: PlanFile):
         for s in plan.scenes:
@@ -188,6 +209,12 @@ class SceneGeometry(Rule):
                                  hint="add `bounds (xmin, ymin) (xmax, ymax)`: free space lies inside it")
                 continue
             if not valid_shape(s.bounds):
+                continue
+            problem = precision_problem(s)
+            if problem:
+                why, hint = problem
+                yield Diagnostic("E415", f"scene '{s.name.text}' is too small for the precision of "
+                                         f"its coordinates: {why}", s.bounds.span, hint=hint)
                 continue
             tol = RELATIVE_TOLERANCE * _scale(s.bounds.corners) ** 2
             usable = True
@@ -207,7 +234,7 @@ class SceneGeometry(Rule):
 
 def _usable_scene(scenes: dict, name: str):
     s = scenes.get(name)
-    if s is None or s.bounds is None or not valid_shape(s.bounds):
+    if s is None or s.bounds is None or not valid_shape(s.bounds) or precision_problem(s):
         return None
     if not all(valid_shape(o.shape) and not isinstance(o.shape, PointShape) for o in s.obstacles):
         return None
@@ -257,7 +284,7 @@ class TaskGeometry(Rule):
     def _start(geo: _SceneGeometry, shape) -> tuple[bool, bool]:
         key = ("start", shape_key(shape))
         if key not in geo.results:
-            g = shape_geometry(shape, outer=False)
+            g = geo.world.to_local(shape_geometry(shape, outer=False))
             outside = g.difference(geo.free_buffer)
             inside_obstacle = g.intersection(geo.obstacles).area > geo.tol * geo.size
             geo.results[key] = (
@@ -270,7 +297,7 @@ class TaskGeometry(Rule):
         """None if the edge lies on the boundary; "zero" if it has no length; else a hint."""
         key = ("edge", a, b)
         if key not in geo.results:
-            seg = LineString([a, b])
+            seg = geo.world.to_local(LineString([a, b]))
             if seg.length <= geo.tol:
                 geo.results[key] = "zero"
             elif seg.difference(geo.boundary_buffer).length > geo.tol * 10:
@@ -283,7 +310,7 @@ class TaskGeometry(Rule):
     def _region_outside(geo: _SceneGeometry, shape) -> bool:
         key = ("region", shape_key(shape))
         if key not in geo.results:
-            region = shape_geometry(shape, outer=False)
+            region = geo.world.to_local(shape_geometry(shape, outer=False))
             outside = region.difference(geo.free_buffer)
             geo.results[key] = not outside.is_empty and (
                 outside.area > geo.tol * geo.size or region.area == 0)

@@ -82,8 +82,9 @@ def split_geometry(g: BaseGeometry | None) -> tuple[list[Polygon], list[LineStri
 
 
 def grid_size(world: World) -> float:
-    """Snap-rounding grid: a power of ten near 1e-9 of the scene's size."""
-    return 10.0 ** math.floor(math.log10(max(world.size, 1.0) * 1e-9))
+    """Snap-rounding grid: the power of ten at or below the world's tolerance (1e-9 of the
+    scene's size, or the float resolution of its coordinates if coarser)."""
+    return 10.0 ** math.floor(math.log10(world.tolerance))
 
 
 def combine(polys=(), lines=(), points=()) -> BaseGeometry:

@@ -134,7 +134,7 @@ def sense_trigger(world: World, region_goal: BaseGeometry, reachable: BaseGeomet
     else:
         trig = region_goal.difference(outside.buffer(2 * eps))
     polys, _, _ = split_geometry(trig)
-    polys = [p for p in polys if p.area > 1e-12 * max(world.size, 1.0) ** 2]
+    polys = [p for p in polys if p.area > 1e-12 * world.size ** 2]
     return shapely.union_all(polys) if polys else EMPTY
 
 

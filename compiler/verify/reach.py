@@ -14,6 +14,13 @@ rejects stick steps on which nature could keep the robot sliding to and fro for 
 forward projection only inside the goal; `preimage.sense_trigger`), which is where the I-state
 termination fires, and stops inside the goal.
 
+(c) Execution (`verify_execution`): the generated Program itself, rebuilt from its literal
+exactly as a script rebuilds it, is run through the runtime interpreter
+(`mplan.runtime.scripting.run_program`, i.e. `interpreter.execute` with the scripts' timing) on
+the built-in simulator, `EXECUTION_RUNS_PER_NATURE` runs per nature; every run must end with
+the goal certain from the I-state. (a) and (b) check the plan's sets and physics; (c) checks
+that the interpreter, with its own I-state arithmetic and termination predicates, can run it.
+
 A plan that fails any check raises `VerificationFailed`; otherwise the plan is returned with
 `verification` filled in.
 """
@@ -28,14 +35,19 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime import compliant
+from mplan.runtime.program import Program
+from mplan.runtime.scripting import run_program
 from mplan.runtime.world import World
 
 from ..solvers.backprojection import grid_size, split_geometry
 from ..solvers.preimage import ReachPlan, sense_trigger
 
-__all__ = ["VerificationFailed", "verify_reach_plan", "sample_points"]
+__all__ = ["VerificationFailed", "verify_reach_plan", "verify_execution", "sample_points"]
 
 NATURES = ("random", "extremes", "adversarial")
+#: Interpreter runs of the compiled program per nature at compile time (few: each run is a
+#: whole execution, ~0.1 s for the chamfered hole).
+EXECUTION_RUNS_PER_NATURE = 3
 
 
 class VerificationFailed(Exception):
@@ -168,3 +180,34 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
                        "successes": sum(t["successes"] for t in totals.values())},
     })
     return replace(plan, verification=verification)
+
+
+def verify_execution(program: Program, *, runs_per_nature: int = EXECUTION_RUNS_PER_NATURE,
+                     seed: int = 0) -> dict:
+    """Run the program as its script will (rebuilt from its literal) through the interpreter on
+    the simulator; returns the record of (c), or raises `VerificationFailed` naming the first
+    failed run."""
+    shipped = Program.from_literal(program.to_literal())
+    per_nature = {}
+    for k, nature in enumerate(NATURES):
+        failures: list[dict] = []
+
+        def note(_i: int, record: dict, failures=failures) -> None:
+            if not record["ok"]:
+                failures.append(record)
+
+        summary = run_program(shipped, runs=runs_per_nature, nature=nature,
+                              seed=seed + 1000 * k, on_run=note)
+        per_nature[nature] = {"runs": summary.runs, "successes": summary.successes}
+        if failures:
+            bad = failures[0]
+            why = bad.get("error") or "the goal was not certain from the final I-state"
+            raise VerificationFailed(
+                f"the interpreter could not run the program: {len(failures)} of {summary.runs} "
+                f"simulated executions (nature {nature}) failed, e.g. seed {bad['seed']}: {why}")
+    return {"interpreter": "mplan.runtime.interpreter.execute",
+            "program": "rebuilt from its literal, as the script runs it",
+            "robot": "mplan.runtime.simulator.Simulator",
+            "runs_per_nature": runs_per_nature, "per_nature": per_nature,
+            "runs": sum(v["runs"] for v in per_nature.values()),
+            "successes": sum(v["successes"] for v in per_nature.values())}
