@@ -20,6 +20,20 @@ from .model import BoxShape, DiscShape, GoalEdge, GoalRegion, PointShape, Polygo
 DISC_SEGMENTS = 64
 
 
+def snap_grid(world: World) -> float:
+    """The planner's snap-rounding grid: the power of ten at or below the world's tolerance
+    (1e-9 of the scene's size, or the float resolution of its coordinates if coarser)."""
+    return 10.0 ** math.floor(math.log10(world.tolerance))
+
+
+def containment_tolerance(world: World) -> float:
+    """How far a set may poke out of another and still count as inside it, in the planner's
+    and the verifier's exact checks: 1000 snap grids (the arrangement's snap rounding moves
+    vertices by up to a grid, and sets are built from several such steps); 100 to 1000 times
+    the world's tolerance."""
+    return 1e3 * snap_grid(world)
+
+
 def disc_polygon(cx: float, cy: float, r: float, *, outer: bool, n: int = DISC_SEGMENTS) -> Polygon:
     rr = r / math.cos(math.pi / n) if outer else r
     return Polygon([(cx + rr * math.cos(2 * math.pi * k / n), cy + rr * math.sin(2 * math.pi * k / n))

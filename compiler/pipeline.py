@@ -156,8 +156,9 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
     start_abs, goal_abs = start_geometry(task), goal_geometry(task)
     start, goal = world.to_local(start_abs), world.to_local(goal_abs)
     try:
-        result = preimage.plan_reach(world, start, goal, directions_rad=task.direction_angles(),
-                                     max_steps=task.step_limit(), termination=task.termination())
+        result = _zero_step_plan(world, start, goal) or preimage.plan_reach(
+            world, start, goal, directions_rad=task.direction_angles(),
+            max_steps=task.step_limit(), termination=task.termination())
         verified = reach_verify.verify_reach_plan(world, start, goal, result,
                                                   runs_per_step=runs_per_step, seed=seed)
         program = Program(
@@ -190,6 +191,20 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
         "verification": verified.verification,
     }
     return CompiledTask(task.name.text, "reach", program, document)
+
+
+def _zero_step_plan(world, start, goal):
+    """The plan of no motion when the goal is already certain at the start: decided by the
+    runtime's own predicate on the initial I-state (start n free space inside the goal), so the
+    interpreter agrees; None otherwise."""
+    from mplan.runtime.istate import PositionIState
+
+    from .solvers.preimage import ReachPlan
+
+    initial = PositionIState.initial(world, start)
+    if initial.is_empty or not initial.inside(goal):
+        return None
+    return ReachPlan((), {"planner": {"steps": 0, "reason": "the start region lies in the goal"}})
 
 
 def _termination(step, world) -> dict:

@@ -46,6 +46,8 @@ from shapely.geometry.base import BaseGeometry
 from mplan.runtime import mechanics as mech
 from mplan.runtime.world import World
 
+from ..geometry import snap_grid
+
 #: Safety cap on the number of cast rays (reflections included).
 MAX_RAYS = 400_000
 
@@ -82,9 +84,8 @@ def split_geometry(g: BaseGeometry | None) -> tuple[list[Polygon], list[LineStri
 
 
 def grid_size(world: World) -> float:
-    """Snap-rounding grid: the power of ten at or below the world's tolerance (1e-9 of the
-    scene's size, or the float resolution of its coordinates if coarser)."""
-    return 10.0 ** math.floor(math.log10(world.tolerance))
+    """Snap-rounding grid (`compiler.geometry.snap_grid`)."""
+    return snap_grid(world)
 
 
 def combine(polys=(), lines=(), points=()) -> BaseGeometry:

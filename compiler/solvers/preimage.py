@@ -33,6 +33,7 @@ from shapely.geometry.base import BaseGeometry
 from mplan.runtime.mechanics import possible_slide_directions
 from mplan.runtime.world import World
 
+from ..geometry import containment_tolerance
 from .backprojection import EMPTY, grid_size, split_geometry, strong_backprojection
 from .forward import forward_projection
 
@@ -144,7 +145,7 @@ class _Planner:
         self.goal = goal
         self.dirs = [float(d) for d in directions]
         self.termination = termination
-        self.tol = max(1e3 * grid_size(world), 10 * world.tolerance)
+        self.tol = containment_tolerance(world)
         gpolys, glines, gpts = split_geometry(goal)
         self.region_goal = shapely.union_all(gpolys) if gpolys else EMPTY
         self.edge_goal = bool(glines or gpts)

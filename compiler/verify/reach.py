@@ -2,8 +2,9 @@
 
 (a) Exact: the task start lies in the first step's start set; every step's start set lies in its
 preimage (strong backprojection), its terminal set in its subgoal and in the next step's start
-set, the last terminal set in the goal. Containment is `A within B.buffer(tol)` with
-tol = max(1e3 x snap grid, 10 x world.tolerance) (the arrangement's snap rounding).
+set, the last terminal set in the goal (a plan of no steps: the task start in the goal).
+Containment is `A within B.buffer(tol)` with tol = `geometry.containment_tolerance(world)`
+(1000 snap grids: the arrangement's snap rounding).
 
 (b) Simulation: `runs_per_step` executions per step (split evenly over the natures "random",
 "extremes" and "adversarial", at least one each) from random points of the step's start set,
@@ -35,11 +36,13 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime import compliant
+from mplan.runtime.mechanics import relative_angle
 from mplan.runtime.program import Program
 from mplan.runtime.scripting import run_program
 from mplan.runtime.world import World
 
-from ..solvers.backprojection import grid_size, split_geometry
+from ..geometry import containment_tolerance
+from ..solvers.backprojection import split_geometry
 from ..solvers.preimage import ReachPlan, sense_trigger
 
 __all__ = ["VerificationFailed", "verify_reach_plan", "verify_execution", "sample_points"]
@@ -48,6 +51,9 @@ NATURES = ("random", "extremes", "adversarial")
 #: Interpreter runs of the compiled program per nature at compile time (few: each run is a
 #: whole execution, ~0.1 s for the chamfered hole).
 EXECUTION_RUNS_PER_NATURE = 3
+#: Motions slower than this (in units of the commanded speed) are simulated as if this fast:
+#: a run of such a step that has not ended within the limit fails verification.
+MIN_SIMULATED_SPEED = 1e-3
 
 
 class VerificationFailed(Exception):
@@ -95,12 +101,35 @@ def _within(a: BaseGeometry, b: BaseGeometry, tol: float) -> bool:
     return b.buffer(tol).covers(a)
 
 
+def slowest_speed(world: World, u: float, reachable: BaseGeometry) -> float:
+    """The least speed of any motion under u that does not stop, over the edges the reachable
+    set touches: free flight is at speed 1; sliding on an edge at angle beta from its inward
+    push direction -n is at |sin beta| - mu cos beta (`mechanics.sliding_velocity`), least at
+    the smallest |beta| in the control cone. Edges where some direction of the cone sticks
+    (|beta| <= alpha) are where the motion may end, not slow motions; they are skipped."""
+    theta, alpha, mu = world.control_error, world.friction_angle, world.friction_coefficient
+    near = reachable.buffer(10 * world.tolerance) if not reachable.is_empty else reachable
+    slowest = 1.0
+    for e in world.edges:
+        beta = relative_angle(u, e)
+        lo = 0.0 if abs(beta) <= theta else min(abs(beta - theta), abs(beta + theta))
+        if lo <= alpha or lo >= math.pi / 2 or not near.intersects(e.segment()):
+            continue
+        slowest = min(slowest, math.sin(lo) - mu * math.cos(lo))
+    return slowest
+
+
+def simulation_time_limit(world: World, u: float, reachable: BaseGeometry) -> float:
+    """How long one simulated run may take: ten diagonals at the slowest speed of a motion that
+    does not stop (a run that slides slowly for long is not a run that fails), at most ten
+    diagonals at MIN_SIMULATED_SPEED."""
+    return 10.0 * world.size / max(slowest_speed(world, u, reachable), MIN_SIMULATED_SPEED)
+
+
 def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, plan: ReachPlan,
                       *, runs_per_step: int = 1000, seed: int = 0) -> ReachPlan:
-    tol = max(1e3 * grid_size(world), 10 * world.tolerance)
+    tol = containment_tolerance(world)
     steps = plan.steps
-    if not steps:
-        raise VerificationFailed("the plan has no steps")
     checks: list[dict] = []
 
     def check(name: str, ok: bool, step: int | None):
@@ -109,7 +138,11 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
             where = f" (step {step + 1})" if step is not None else ""
             raise VerificationFailed(f"exact check failed{where}: {name}")
 
-    check("task start inside the first start set", _within(start, steps[0].start_set, tol), None)
+    if not steps:  # a start inside the goal: certain with no motion
+        check("task start inside the goal", _within(start, goal, tol), None)
+    else:
+        check("task start inside the first start set", _within(start, steps[0].start_set, tol),
+              None)
     for i, s in enumerate(steps):
         check("start set inside the preimage", _within(s.start_set, s.preimage, tol), i)
         check("terminal set inside the subgoal", _within(s.terminal_set, s.subgoal, tol), i)
@@ -117,9 +150,10 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
         if i + 1 < len(steps):
             check("terminal set inside the next start set",
                   _within(s.terminal_set, steps[i + 1].start_set, tol), i)
-    check("last subgoal inside the goal", _within(steps[-1].subgoal, goal, tol), len(steps) - 1)
-    check("last terminal set inside the goal", _within(steps[-1].terminal_set, goal, tol),
-          len(steps) - 1)
+    if steps:
+        last = len(steps) - 1
+        check("last subgoal inside the goal", _within(steps[-1].subgoal, goal, tol), last)
+        check("last terminal set inside the goal", _within(steps[-1].terminal_set, goal, tol), last)
 
     # (b) simulation
     rng = np.random.default_rng(seed)
@@ -140,12 +174,14 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
             trigger = None
             target = s.subgoal.buffer(sim_tol)
         shapely.prepare(target)
+        time_limit = simulation_time_limit(world, s.direction_rad, s.reachable)
+        step_rec["time_limit"] = time_limit
         for nature in NATURES:
             starts = sample_points(s.start_set, per, rng)
             if len(starts) == 0:
                 raise VerificationFailed(f"step {i + 1}: empty start set")
             res = compliant.simulate(world, starts, s.direction_rad, nature=nature, rng=rng,
-                                     stop=trigger)
+                                     stop=trigger, max_time=time_limit)
             inside = shapely.intersects_xy(target, res.final_positions[:, 0],
                                            res.final_positions[:, 1])
             if s.termination == "sense":

@@ -69,3 +69,53 @@ def test_sample_points_lie_in_the_geometry():
     ln = LineString([(0, 0), (0, 5), (3, 5)])
     pts = sample_points(ln, 200, rng)
     assert all(ln.distance(Point(p)) < 1e-9 for p in pts)
+
+
+# ---- (c) execution of the compiled program through the interpreter -------------------------
+
+def _program(w, plan, goal):
+    from mplan.runtime.program import MotionCommand, Program
+    return Program("t", "reach", tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal,
+                                                     s.reachable) for s in plan.steps),
+                   world=w, start=START, goal=goal)
+
+
+def test_execution_check_runs_the_program_per_nature(chamfer_plan):
+    from mplan.compiler.verify.reach import verify_execution
+    w, plan = chamfer_plan
+    rec = verify_execution(_program(w, plan, GOAL), runs_per_nature=2, seed=5)
+    assert rec["per_nature"] == {n: {"runs": 2, "successes": 2}
+                                 for n in ("random", "extremes", "adversarial")}
+    assert rec["runs"] == rec["successes"] == 6
+
+
+def test_a_program_the_interpreter_cannot_finish_is_rejected(chamfer_plan):
+    from mplan.compiler.verify.reach import verify_execution
+    w, plan = chamfer_plan
+    # every step ends where it should, but the task's goal is another edge: never certain
+    program = _program(w, plan, LineString([(0, 80), (100, 80)]))
+    with pytest.raises(VerificationFailed, match="could not run the program: 2 of 2 .*nature "
+                                                 "random.*goal was not certain"):
+        verify_execution(program, runs_per_nature=2)
+
+
+def test_compile_rejects_a_plan_whose_runs_fail_in_the_interpreter(tmp_path, monkeypatch):
+    """Exact checks and simulation pass, but the robot's readings (here: a sensor off by ten
+    times its stated error) contradict the I-state: the task must fail with E701, not be
+    emitted as verified."""
+    from scaled_scene import chamfer_text
+
+    from mplan.compiler.pipeline import compile_file
+    from mplan.runtime.simulator import Simulator
+
+    honest = Simulator._sense
+    monkeypatch.setattr(Simulator, "_sense",
+                        lambda self: tuple(np.add(honest(self), (5.0, 0.0))))
+    path = tmp_path / "c.plan"
+    path.write_text(chamfer_text())
+    result = compile_file(str(path), runs_per_step=60)
+    assert not result.ok and not result.tasks
+    (d,) = [d for d in result.diagnostics if d.is_error]
+    assert d.code == "E701"
+    assert "the interpreter could not run the program" in d.message
+    assert "InconsistentReadings" in d.message
