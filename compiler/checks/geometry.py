@@ -318,9 +318,30 @@ class TaskGeometry(Rule):
 
 
 def _nearest_edge_hint(world, seg: LineString) -> str | None:
-    best = min(world.edges, key=lambda e: e.segment().distance(seg), default=None)
+    """Name the boundary edge the goal segment was most likely meant to lie on (world
+    coordinates)."""
+    best = best_matching_edge(world.edges, seg)
     if best is None:
         return None
     owner = f"obstacle '{best.obstacle}'" if best.obstacle else "the bounds"
-    return (f"the nearest boundary edge is ({best.a[0]:g}, {best.a[1]:g}) - "
-            f"({best.b[0]:g}, {best.b[1]:g}) of {owner}")
+    (ax, ay), (bx, by) = world.to_world_xy(best.a), world.to_world_xy(best.b)
+    return f"the nearest boundary edge is ({ax:.15g}, {ay:.15g}) - ({bx:.15g}, {by:.15g}) of {owner}"
+
+
+def best_matching_edge(edges, seg: LineString):
+    """The edge that best matches a segment: the longest overlap (the length of the segment's
+    projection onto the edge, within the edge, times the cosine of the angle between them),
+    then the smallest distance. Edges farther away than the segment is long do not overlap."""
+    (ax, ay), (bx, by) = seg.coords[0], seg.coords[-1]
+    length = math.hypot(bx - ax, by - ay)
+
+    def overlap(e) -> float:
+        if length == 0.0 or e.segment().distance(seg) > length:
+            return 0.0
+        tx, ty = e.tangent
+        s0 = (ax - e.a[0]) * tx + (ay - e.a[1]) * ty
+        s1 = (bx - e.a[0]) * tx + (by - e.a[1]) * ty
+        lo, hi = max(min(s0, s1), 0.0), min(max(s0, s1), e.length)
+        return max(hi - lo, 0.0) * abs((bx - ax) * tx + (by - ay) * ty) / length
+
+    return min(edges, key=lambda e: (-overlap(e), e.segment().distance(seg)), default=None)

@@ -119,6 +119,9 @@ CASES = [
     ("E414", "obstacle peg box (4, 0) (6, 2)", "obstacle all box (0, 0) (10, 10)", "hole {", 0),
     ("E414", "obstacle peg box (4, 0) (6, 2)",
      "obstacle a box (0, 0) (5, 10)\n    obstacle b box (5, 0) (10, 10)", "hole {", 0),
+    ("E415", "bounds (0, 0) (10, 10)", "bounds (1e12, 1e12) (1000000000010, 1000000000010)",
+     "bounds", 0),
+    ("E415", "bounds (0, 0) (10, 10)", "bounds (0, 0) (1e-101, 1e-101)", "bounds", 0),
     # task geometry
     ("E411", "start point (5, 8)", "start point (-5, 3)", "point (-5, 3)", 0),
     ("E411", "start point (5, 8)", "start point (5, 1)", "point (5, 1)", 0),
@@ -304,3 +307,94 @@ def test_every_code_the_checker_can_emit_is_tested():
     tested = {c[0] for c in CASES} | {"E001", "E100", "E101", "E102"}  # E1xx: test_parse.py
     compile_time = {"E700", "E701"}
     assert set(CODES) - compile_time - tested == set()
+
+
+SQUARE_HOLE = """\
+units mm
+scene square {
+    bounds (0, 0) (100, 80)
+    obstacle left box (0, 0) (45, 30)
+    obstacle right box (55, 0) (100, 30)
+    obstacle floor box (45, 0) (55, 10)
+    friction 0.1
+}
+task t {
+    scene square
+    start point (50, 50)
+    goal edge (40, 10) (55, 10)
+    directions 270 deg
+    max steps 1
+}
+"""
+
+
+@pytest.mark.parametrize(("scale", "offset"), [(1, 0), (1, 1e9), (1e-9, 0), (1e6, 0)])
+def test_goal_edge_hint_names_the_edge_the_goal_nearly_lies_on(scale, offset):
+    """(40, 10)-(55, 10) touches the wall (45, 30)-(45, 10) but runs along the floor
+    (45, 10)-(55, 10) for 10 of its 15 units: the hint names the floor, in file coordinates."""
+    def f(v):
+        return repr(v * scale + offset)
+    text = SQUARE_HOLE
+    for a, b in [((0, 0), (45, 30)), ((55, 0), (100, 30)), ((45, 0), (55, 10)), ((0, 0), (100, 80))]:
+        text = text.replace(f"({a[0]}, {a[1]}) ({b[0]}, {b[1]})",
+                            f"({f(a[0])}, {f(a[1])}) ({f(b[0])}, {f(b[1])})")
+    text = text.replace("(50, 50)", f"({f(50)}, {f(50)})")
+    text = text.replace("goal edge (40, 10) (55, 10)",
+                        f"goal edge ({f(40)}, {f(10)}) ({f(55)}, {f(10)})")
+    d = _one(text, "E412")
+    ends = sorted([(45 * scale + offset, 10 * scale + offset), (55 * scale + offset, 10 * scale + offset)])
+    assert d.hint.endswith("of obstacle 'floor'"), d.hint
+    nums = [float(x) for x in d.hint.split("is ")[1].split(" of")[0].replace("(", "").replace(")", "")
+            .replace(" - ", ", ").split(", ")]
+    got = sorted([tuple(nums[:2]), tuple(nums[2:])])
+    assert [c for p in got for c in p] == pytest.approx([c for p in ends for c in p], rel=1e-14)
+
+
+def test_best_matching_edge_prefers_overlap_then_distance():
+    from shapely.geometry import LineString
+
+    from mplan.compiler.checks.geometry import best_matching_edge
+    from mplan.runtime.world import World
+
+    w = World((0, 0, 100, 80), (("left", ((0, 0), (45, 0), (45, 30), (0, 30))),
+                                ("floor", ((45, 0), (55, 0), (55, 10), (45, 10))),
+                                ("right", ((55, 0), (100, 0), (100, 30), (55, 30)))))
+    def named(seg):
+        e = best_matching_edge(w.edges, LineString(seg))
+        return sorted([e.a, e.b])
+    assert named([(40, 10), (55, 10)]) == [(45, 10), (55, 10)]  # overlap 10 beats touching
+    assert named([(46, 10.5), (54, 10.5)]) == [(45, 10), (55, 10)]  # slightly above the floor
+    assert named([(45.5, 12), (45.5, 28)]) == [(45, 10), (45, 30)]  # along the left wall
+    assert named([(30, 31), (35, 31)]) == [(0, 30), (45, 30)]  # above the top of 'left'
+
+
+# ---- coordinates at the edge of float precision (E415) --------------------------------------
+
+def _chamfer(scale=1.0, offset=0.0):
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).parent))
+    from scaled_scene import chamfer_text
+    return chamfer_text(scale, offset)
+
+
+@pytest.mark.parametrize(("scale", "offset"), [(1, 1e12), (1, 1e15), (1e-120, 0), (10, 1e12)])
+def test_a_scene_too_small_for_its_coordinates_gets_E415_naming_the_limit(scale, offset):
+    text = _chamfer(scale, offset)
+    diags = lint_text(text, "far.plan").diagnostics
+    assert [d.code for d in diags if d.is_error] == ["E415"]  # and nothing else: no E412/E414
+    (d,) = diags
+    assert (d.span.line, d.span.column) == position(text, "bounds")
+    if offset:
+        size = math.hypot(100, 80) * scale
+        need = 16 * math.ulp(offset + 100 * scale) / 1e-6
+        assert f"must be at least {need:.3g} wide, not {size:.3g}" in d.message
+        assert f"a double resolves only {math.ulp(offset + 100 * scale):.3g}" in d.message
+        assert "nearer the origin" in d.hint
+    else:
+        assert "below 1e-100" in d.message
+
+
+@pytest.mark.parametrize(("scale", "offset"), [(1, 1e9), (1e-9, 0), (1e-100, 0), (1e3, 1e12)])
+def test_scenes_within_precision_lint_clean(scale, offset):
+    assert not lint_text(_chamfer(scale, offset), "ok.plan").diagnostics
