@@ -46,7 +46,7 @@ class Options:
 
 def _preimage(step: MotionCommand, doc_step: dict | None, world) -> BaseGeometry | None:
     if doc_step and doc_step.get("preimage"):
-        return shape(doc_step["preimage"])
+        return world.to_local(shape(doc_step["preimage"]))  # the document is in world coordinates
     try:  # hand-built programs carry no preimage: ask the planner's backprojection, if present
         from mplan.compiler.solvers.backprojection import strong_backprojection
     except ImportError:

@@ -78,17 +78,18 @@ def describe_edge(world: World, edge) -> str:
         key = (round(nx), round(ny)) if abs(abs(nx) + abs(ny) - 1) < 1e-9 else None
         name = side.get(key) if key else None
         return f"the {name} of the bounds" if name else \
-            f"the bounds' edge {_pt(edge.a)}-{_pt(edge.b)}"
+            f"the bounds' edge {_pt(world.to_world_xy(edge.a))}-{_pt(world.to_world_xy(edge.b))}"
     side = {(0, 1): "top", (0, -1): "bottom", (1, 0): "right side", (-1, 0): "left side"}
     key = (round(nx), round(ny)) if abs(abs(nx) + abs(ny) - 1) < 1e-9 else None
     name = side.get(key) if key else None
     if name:
         return f"the {name} of obstacle '{edge.obstacle}'"
-    return f"the edge {_pt(edge.a)}-{_pt(edge.b)} of obstacle '{edge.obstacle}'"
+    return (f"the edge {_pt(world.to_world_xy(edge.a))}-{_pt(world.to_world_xy(edge.b))} "
+            f"of obstacle '{edge.obstacle}'")
 
 
-def _pt(p) -> str:
-    return f"({p[0]:g}, {p[1]:g})"
+def _pt(p) -> str:  # world coordinates, with the digits a far-off scene needs
+    return f"({p[0]:.15g}, {p[1]:.15g})"
 
 
 def _where(world: World, geom: BaseGeometry) -> list[str]:
@@ -107,9 +108,9 @@ def _where(world: World, geom: BaseGeometry) -> list[str]:
             v = vs[0]
             e1, e2 = world.edges[v.incoming], world.edges[v.outgoing]
             names = sorted({repr(e.obstacle) if e.obstacle else "the bounds" for e in (e1, e2)})
-            out.append(f"the corner {_pt(v.point)} ({' / '.join(n.strip(chr(39)) if n != 'the bounds' else n for n in names)})")
+            out.append(f"the corner {_pt(world.to_world_xy(v.point))} ({' / '.join(n.strip(chr(39)) if n != 'the bounds' else n for n in names)})")
         else:
-            out.append(f"the point {_pt((p.x, p.y))}")
+            out.append(f"the point {_pt(world.to_world_xy((p.x, p.y)))}")
     return out
 
 

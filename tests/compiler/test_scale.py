@@ -101,3 +101,12 @@ def test_generated_script_runs_far_from_the_origin(tmp_path, offset):
                               capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stdout + proc.stderr
         assert "3/3 runs ended with the goal certain" in proc.stdout
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e9])
+def test_no_plan_reasons_name_points_in_file_coordinates(tmp_path, offset):
+    text = chamfer_text(1.0, offset).replace("directions 24", "directions 300 deg")
+    result = _compile(tmp_path, text.replace("max steps 3", "max steps 1"))
+    (d,) = [d for d in result.diagnostics if d.is_error]
+    assert d.code == "E700"
+    assert f"the corner ({100 + offset:.15g}, {30 + offset:.15g}) (right / the bounds)" in d.message
