@@ -8,16 +8,18 @@ from functools import lru_cache
 from shapely.geometry import LinearRing, LineString, Polygon
 from shapely.validation import explain_validity
 
-from mplan.runtime.world import MAX_RELATIVE_TOLERANCE, MIN_SCENE_SIZE, coordinate_magnitude
+from mplan.runtime.world import (
+    MAX_RELATIVE_TOLERANCE,
+    MIN_SCENE_SIZE,
+    RELATIVE_TOLERANCE,  # tolerance for geometric tests, relative to the size of the thing tested
+    coordinate_magnitude,
+)
 
 from ..diagnostics import Diagnostic
 from ..geometry import scene_world, shape_geometry
 from ..model import BoxShape, DiscShape, GoalEdge, GoalRegion, PlanFile, PointShape, PolygonShape
 from . import Rule, rule
 from .values import shapes
-
-#: Tolerance for geometric tests, relative to the size of the thing tested.
-RELATIVE_TOLERANCE = 1e-9
 
 
 def polygon_problem(coords) -> tuple[str, str] | None:
