@@ -185,9 +185,10 @@ def cmd_backproject(args) -> int:
     if not math.isfinite(args.direction):
         print("mplan: error: --direction must be a finite number of degrees", file=sys.stderr)
         return EXIT_USAGE
-    world = scene_world(lint.plan.scene(task.scene.text))
-    sb = strong_backprojection(world, goal_geometry(task), math.radians(args.direction))
-    geom = getattr(sb, "geometry", sb)
+    world = scene_world(lint.plan.scene(task.scene.text)).localized()  # as the planner does
+    sb = strong_backprojection(world, world.to_local(goal_geometry(task)),
+                               math.radians(args.direction))
+    geom = world.to_world(getattr(sb, "geometry", sb))
     if args.format == "geojson":
         print(json.dumps({"type": "Feature", "geometry": mapping(geom),
                           "properties": {"task": task.name.text, "direction_deg": args.direction,

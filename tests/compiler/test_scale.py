@@ -110,3 +110,21 @@ def test_no_plan_reasons_name_points_in_file_coordinates(tmp_path, offset):
     (d,) = [d for d in result.diagnostics if d.is_error]
     assert d.code == "E700"
     assert f"the corner ({100 + offset:.15g}, {30 + offset:.15g}) (right / the bounds)" in d.message
+
+
+def test_backproject_far_from_the_origin_is_the_translated_backprojection(tmp_path, capsys):
+    import shapely
+    from shapely.affinity import translate
+
+    polys = []
+    for offset in (0.0, 1e9):
+        src = tmp_path / f"bp{offset:g}.plan"
+        src.write_text(chamfer_text(1.0, offset))
+        assert main(["backproject", str(src), "--task", "insert", "--direction", "270"]) == 0
+        polys.append(shapely.from_wkt(capsys.readouterr().out))
+    near, far = polys
+    moved = translate(far, -1e9, -1e9)
+    assert moved.symmetric_difference(near).area < 1e-4 * near.area
+    # mirror-symmetric scene under a vertical command: symmetric about x = 50
+    xs = [x - 1e9 for x, _ in far.exterior.coords]
+    assert max(xs) - 50 == pytest.approx(50 - min(xs), abs=1e-5)
