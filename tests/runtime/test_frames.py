@@ -76,3 +76,17 @@ def test_frame_origin_is_a_multiple_of_a_power_of_two_above_the_size():
     ox, oy = frame_origin((1e9, 2e9, 1e9 + 100, 2e9 + 80))
     assert ox % 128 == 0 and oy % 128 == 0
     assert abs(ox - (1e9 + 50)) <= 64 and abs(oy - (2e9 + 40)) <= 64
+
+
+def test_simulator_reports_world_coordinates_and_moves_in_the_local_frame():
+    from mplan.runtime.simulator import Simulator
+
+    w = _world(1.0, 1e9, 1e9).localized()
+    assert w.origin != (0.0, 0.0)
+    sim = Simulator(w, nature="random", seed=2, start=(50.0 - (w.origin[0] - 1e9), 60.0 - (w.origin[1] - 1e9)))
+    for _ in range(20):
+        before = sim.position
+        r = sim.move(-math.pi / 2, 0.5)
+        local = w.to_local_xy(r.position)
+        assert math.dist(local, sim.position) <= w.sensing_error + 1e-6  # noise only
+        assert math.dist(before, sim.position) <= 0.5 + 1e-9  # unit speed, local units
