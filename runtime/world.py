@@ -35,8 +35,10 @@ RESOLUTION_ULPS = 16
 #: The largest tolerance a scene may need, as a fraction of its size: beyond it (a scene too
 #: small for the magnitude of its coordinates) lint rejects the scene (E415).
 MAX_RELATIVE_TOLERANCE = 1e-6
-#: The smallest scene size (diagonal) whose areas and squared tolerances stay normal doubles.
-MIN_SCENE_SIZE = 1e-100
+#: The smallest scene size (diagonal) planned: the planner's arrangement still compares a few
+#: lengths with absolute thresholds (compiler/solvers/backprojection.py), and misplans the
+#: chamfered hole below a size of about 1e-13 (it plans alike from 1e-13 to 1e12).
+MIN_SCENE_SIZE = 1e-12
 #: A scene is moved to a local frame when its coordinates exceed this many times its size.
 LOCAL_FRAME_RATIO = 1e3
 

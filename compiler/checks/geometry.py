@@ -185,12 +185,12 @@ def scene_geometry(scene) -> _SceneGeometry:
 def precision_problem(scene) -> tuple[str, str] | None:
     """(why, hint) when a scene's size is below what doubles resolve, else None: its tolerance
     (RESOLUTION_ULPS float steps of its coordinates) must stay within MAX_RELATIVE_TOLERANCE of
-    its size, and the size must be at least MIN_SCENE_SIZE (areas must not underflow)."""
+    its size, and the size must be at least MIN_SCENE_SIZE."""
     world = scene_world(scene)
     size, magnitude = world.size, coordinate_magnitude(world.bounds)
     if size < MIN_SCENE_SIZE:
-        return (f"its size {size:.3g} is below {MIN_SCENE_SIZE:g}, the smallest scene whose areas "
-                f"and tolerances doubles represent", "use smaller units (`units`) for this scene")
+        return (f"its size {size:.3g} is below {MIN_SCENE_SIZE:g}, the smallest scene the "
+                f"planner resolves", "use smaller units (`units`) for this scene")
     if world.tolerance > MAX_RELATIVE_TOLERANCE * size:
         return (f"at coordinates up to {magnitude:.3g} a double resolves only "
                 f"{math.ulp(magnitude):.3g}, so a scene there must be at least "

@@ -121,7 +121,7 @@ CASES = [
      "obstacle a box (0, 0) (5, 10)\n    obstacle b box (5, 0) (10, 10)", "hole {", 0),
     ("E415", "bounds (0, 0) (10, 10)", "bounds (1e12, 1e12) (1000000000010, 1000000000010)",
      "bounds", 0),
-    ("E415", "bounds (0, 0) (10, 10)", "bounds (0, 0) (1e-101, 1e-101)", "bounds", 0),
+    ("E415", "bounds (0, 0) (10, 10)", "bounds (0, 0) (1e-13, 1e-13)", "bounds", 0),
     # task geometry
     ("E411", "start point (5, 8)", "start point (-5, 3)", "point (-5, 3)", 0),
     ("E411", "start point (5, 8)", "start point (5, 1)", "point (5, 1)", 0),
@@ -378,7 +378,8 @@ def _chamfer(scale=1.0, offset=0.0):
     return chamfer_text(scale, offset)
 
 
-@pytest.mark.parametrize(("scale", "offset"), [(1, 1e12), (1, 1e15), (1e-120, 0), (10, 1e12)])
+@pytest.mark.parametrize(("scale", "offset"), [(1, 1e12), (1, 1e15), (1e-120, 0), (1e-15, 0),
+                                               (10, 1e12)])
 def test_a_scene_too_small_for_its_coordinates_gets_E415_naming_the_limit(scale, offset):
     text = _chamfer(scale, offset)
     diags = lint_text(text, "far.plan").diagnostics
@@ -392,9 +393,9 @@ def test_a_scene_too_small_for_its_coordinates_gets_E415_naming_the_limit(scale,
         assert f"a double resolves only {math.ulp(offset + 100 * scale):.3g}" in d.message
         assert "nearer the origin" in d.hint
     else:
-        assert "below 1e-100" in d.message
+        assert "below 1e-12" in d.message
 
 
-@pytest.mark.parametrize(("scale", "offset"), [(1, 1e9), (1e-9, 0), (1e-100, 0), (1e3, 1e12)])
+@pytest.mark.parametrize(("scale", "offset"), [(1, 1e9), (1e-9, 0), (1e-13, 0), (1e3, 1e12)])
 def test_scenes_within_precision_lint_clean(scale, offset):
     assert not lint_text(_chamfer(scale, offset), "ok.plan").diagnostics

@@ -35,7 +35,8 @@ def reference(tmp_path_factory):
     return _plan_of(_compile(tmp_path_factory.mktemp("ref"), chamfer_text()))
 
 
-CASES = [(1.0, 1e6), (1.0, 1e9), (1e-9, 0.0), (1e-6, 0.0), (1e6, 0.0), (1e-9, 1e-3)]
+CASES = [(1.0, 1e6), (1.0, 1e9), (1e-9, 0.0), (1e-6, 0.0), (1e6, 0.0), (1e-9, 1e-3), (1e-13, 0.0),
+         (1e9, 0.0)]
 
 
 @pytest.mark.parametrize(("scale", "offset"), CASES)
