@@ -313,13 +313,14 @@ def cmd_backproject(args) -> int:
     if problem:
         print(f"mplan: error: {problem} in {args.file}", file=sys.stderr)
         return EXIT_USAGE
-    world = scene_world(lint.plan.scene(task.scene.text))
+    world = scene_world(lint.plan.scene(task.scene.text)).localized()  # as the planner does
     try:
-        sb = strong_backprojection(world, goal_geometry(task), math.radians(args.direction))
+        sb = strong_backprojection(world, world.to_local(goal_geometry(task)),
+                                   math.radians(args.direction))
     except ArrangementTooLarge as e:  # a work budget (docs/preimage.md), not an internal error
         print(f"mplan: error: {e}", file=sys.stderr)
         return EXIT_ERRORS
-    geom = getattr(sb, "geometry", sb)
+    geom = world.to_world(getattr(sb, "geometry", sb))
     if args.format == "geojson":
         print(json.dumps({"type": "Feature", "geometry": mapping(geom),
                           "properties": {"task": task.name.text, "direction_deg": args.direction,

@@ -9,7 +9,7 @@ a failed compile is ever written.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from shapely.geometry import mapping
 
@@ -162,42 +162,62 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
     from .verify import reach as reach_verify
 
     scene = plan.scene(task.scene.text)
-    world = scene_world(scene)
-    start, goal = start_geometry(task), goal_geometry(task)
+    world = scene_world(scene).localized()  # plan, verify and run in the scene's local frame
+    start_abs, goal_abs = start_geometry(task), goal_geometry(task)
+    start, goal = world.to_local(start_abs), world.to_local(goal_abs)
     try:
-        result = preimage.plan_reach(world, start, goal, directions_rad=task.direction_angles(),
-                                     max_steps=task.step_limit(), termination=task.termination())
+        result = _zero_step_plan(world, start, goal) or preimage.plan_reach(
+            world, start, goal, directions_rad=task.direction_angles(),
+            max_steps=task.step_limit(), termination=task.termination())
         verified = reach_verify.verify_reach_plan(world, start, goal, result,
                                                   runs_per_step=runs_per_step, seed=seed)
+        program = Program(
+            task=task.name.text, kind="reach",
+            steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable,
+                                      step_time_bound(rec["longest_time"], world.size))
+                        for s, rec in zip(verified.steps,
+                                          verified.verification["simulation"]["steps"],
+                                          strict=True)),
+            world=world, start=start, goal=goal, verification=verified.verification,
+        )
+        execution = reach_verify.verify_execution(program, seed=seed)
     except preimage.NoPlan as e:
         raise PlanningFailure("E700", f"no plan for task '{task.name.text}': {e}") from e
     except reach_verify.VerificationFailed as e:
         raise PlanningFailure("E701", f"the plan for task '{task.name.text}' failed "
                                       f"verification: {e}") from e
-    program = Program(
-        task=task.name.text, kind="reach",
-        steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable,
-                                  step_time_bound(rec["longest_time"], world.size))
-                    for s, rec in zip(verified.steps, verified.verification["simulation"]["steps"],
-                                      strict=True)),
-        world=world, start=start, goal=goal, verification=verified.verification,
-    )
+    verified = replace(verified, verification={**verified.verification, "execution": execution})
+    program = replace(program, verification=verified.verification)
     document = {
         "name": task.name.text,
         "kind": "reach",
         "scene": scene.name.text,
-        "start": mapping(start),
-        "goal": mapping(goal),
+        "start": mapping(start_abs),
+        "goal": mapping(goal_abs),
         "steps": [{
             "action": "move",
             "direction_deg": _deg(s.direction_rad),
             "termination": _termination(s, world),
-            "subgoal": mapping(s.subgoal),
-            "preimage": mapping(s.preimage),
+            "subgoal": mapping(world.to_world(s.subgoal)),
+            "preimage": mapping(world.to_world(s.preimage)),
         } for s in verified.steps],
         "verification": verified.verification,
     }
     return CompiledTask(task.name.text, "reach", program, document)
+
+
+def _zero_step_plan(world, start, goal):
+    """The plan of no motion when the goal is already certain at the start: decided by the
+    runtime's own predicate on the initial I-state (start n free space inside the goal), so the
+    interpreter agrees; None otherwise."""
+    from mplan.runtime.istate import PositionIState
+
+    from .solvers.preimage import ReachPlan
+
+    initial = PositionIState.initial(world, start)
+    if initial.is_empty or not initial.inside(goal):
+        return None
+    return ReachPlan((), {"planner": {"steps": 0, "reason": "the start region lies in the goal"}})
 
 
 def _termination(step, world) -> dict:

@@ -8,14 +8,18 @@ from functools import lru_cache
 from shapely.geometry import LinearRing, LineString, Polygon
 from shapely.validation import explain_validity
 
+from mplan.runtime.world import (
+    MAX_RELATIVE_TOLERANCE,
+    MIN_SCENE_SIZE,
+    RELATIVE_TOLERANCE,  # tolerance for geometric tests, relative to the size of the thing tested
+    coordinate_magnitude,
+)
+
 from ..diagnostics import Diagnostic
 from ..geometry import scene_world, shape_geometry
 from ..model import BoxShape, DiscShape, GoalEdge, GoalRegion, PlanFile, PointShape, PolygonShape
 from . import Rule, rule
 from .values import MAX_COORDINATE, shape_in_range, shapes
-
-#: Tolerance for geometric tests, relative to the size of the thing tested.
-RELATIVE_TOLERANCE = 1e-9
 
 
 def polygon_problem(coords) -> tuple[str, str] | None:
@@ -57,9 +61,10 @@ def _polygon_problem(coords) -> tuple[str, str] | None:
 
 
 def _scale(coords) -> float:
+    """The larger extent of the coordinates (no floor at 1: tolerances scale with the scene)."""
     xs = [c[0] for c in coords]
     ys = [c[1] for c in coords]
-    return max(max(xs) - min(xs), max(ys) - min(ys), 1.0)
+    return max(max(xs) - min(xs), max(ys) - min(ys))
 
 
 @rule
@@ -137,7 +142,7 @@ class _SceneGeometry:
     often repeats one geometry with other frictions and errors; shapely work is the cost)."""
 
     def __init__(self, scene):
-        self.world = scene_world(scene)
+        self.world = scene_world(scene).localized()  # the planner's frame
         self.free = self.world.free_space
         self.tol = self.world.tolerance
         self.size = self.world.size
@@ -174,9 +179,27 @@ def scene_geometry(scene) -> _SceneGeometry:
     return g
 
 
+def precision_problem(scene) -> tuple[str, str] | None:
+    """(why, hint) when a scene's size is below what doubles resolve, else None: its tolerance
+    (RESOLUTION_ULPS float steps of its coordinates) must stay within MAX_RELATIVE_TOLERANCE of
+    its size, and the size must be at least MIN_SCENE_SIZE."""
+    world = scene_world(scene)
+    size, magnitude = world.size, coordinate_magnitude(world.bounds)
+    if size < MIN_SCENE_SIZE:
+        return (f"its size {size:.3g} is below {MIN_SCENE_SIZE:g}, the smallest scene the "
+                f"planner resolves", "use smaller units (`units`) for this scene")
+    if world.tolerance > MAX_RELATIVE_TOLERANCE * size:
+        return (f"at coordinates up to {magnitude:.3g} a double resolves only "
+                f"{math.ulp(magnitude):.3g}, so a scene there must be at least "
+                f"{world.tolerance / MAX_RELATIVE_TOLERANCE:.3g} wide, not {size:.3g}",
+                "move the scene nearer the origin (subtract a common offset from its "
+                "coordinates); see docs/language.md, 'Numbers'")
+    return None
+
+
 @rule
 class SceneGeometry(Rule):
-    codes = ("E208", "E410", "E414")
+    codes = ("E208", "E410", "E414", "E415")
 
     def check(self, plan: PlanFile):
         for s in plan.scenes:
@@ -185,6 +208,12 @@ class SceneGeometry(Rule):
                                  hint="add `bounds (xmin, ymin) (xmax, ymax)`: free space lies inside it")
                 continue
             if not valid_shape(s.bounds) or not scene_numbers_usable(s):
+                continue
+            problem = precision_problem(s)
+            if problem:
+                why, hint = problem
+                yield Diagnostic("E415", f"scene '{s.name.text}' is too small for the precision of "
+                                         f"its coordinates: {why}", s.bounds.span, hint=hint)
                 continue
             tol = RELATIVE_TOLERANCE * _scale(s.bounds.corners) ** 2
             usable = True
@@ -204,7 +233,8 @@ class SceneGeometry(Rule):
 
 def _usable_scene(scenes: dict, name: str):
     s = scenes.get(name)
-    if s is None or s.bounds is None or not valid_shape(s.bounds) or not scene_numbers_usable(s):
+    if (s is None or s.bounds is None or not valid_shape(s.bounds) or not scene_numbers_usable(s)
+            or precision_problem(s)):
         return None
     if not all(valid_shape(o.shape) and not isinstance(o.shape, PointShape) for o in s.obstacles):
         return None
@@ -254,7 +284,7 @@ class TaskGeometry(Rule):
     def _start(geo: _SceneGeometry, shape) -> tuple[bool, bool]:
         key = ("start", shape_key(shape))
         if key not in geo.results:
-            g = shape_geometry(shape, outer=False)
+            g = geo.world.to_local(shape_geometry(shape, outer=False))
             outside = g.difference(geo.free_buffer)
             inside_obstacle = g.intersection(geo.obstacles).area > geo.tol * geo.size
             geo.results[key] = (
@@ -267,7 +297,7 @@ class TaskGeometry(Rule):
         """None if the edge lies on the boundary; "zero" if it has no length; else a hint."""
         key = ("edge", a, b)
         if key not in geo.results:
-            seg = LineString([a, b])
+            seg = geo.world.to_local(LineString([a, b]))
             if seg.length <= geo.tol:
                 geo.results[key] = "zero"
             elif seg.difference(geo.boundary_buffer).length > geo.tol * 10:
@@ -280,7 +310,7 @@ class TaskGeometry(Rule):
     def _region_outside(geo: _SceneGeometry, shape) -> bool:
         key = ("region", shape_key(shape))
         if key not in geo.results:
-            region = shape_geometry(shape, outer=False)
+            region = geo.world.to_local(shape_geometry(shape, outer=False))
             outside = region.difference(geo.free_buffer)
             geo.results[key] = not outside.is_empty and (
                 outside.area > geo.tol * geo.size or region.area == 0)
@@ -288,9 +318,30 @@ class TaskGeometry(Rule):
 
 
 def _nearest_edge_hint(world, seg: LineString) -> str | None:
-    best = min(world.edges, key=lambda e: e.segment().distance(seg), default=None)
+    """Name the boundary edge the goal segment was most likely meant to lie on (world
+    coordinates)."""
+    best = best_matching_edge(world.edges, seg)
     if best is None:
         return None
     owner = f"obstacle '{best.obstacle}'" if best.obstacle else "the bounds"
-    return (f"the nearest boundary edge is ({best.a[0]:g}, {best.a[1]:g}) - "
-            f"({best.b[0]:g}, {best.b[1]:g}) of {owner}")
+    (ax, ay), (bx, by) = world.to_world_xy(best.a), world.to_world_xy(best.b)
+    return f"the nearest boundary edge is ({ax:.15g}, {ay:.15g}) - ({bx:.15g}, {by:.15g}) of {owner}"
+
+
+def best_matching_edge(edges, seg: LineString):
+    """The edge that best matches a segment: the longest overlap (the length of the segment's
+    projection onto the edge, within the edge, times the cosine of the angle between them),
+    then the smallest distance. Edges farther away than the segment is long do not overlap."""
+    (ax, ay), (bx, by) = seg.coords[0], seg.coords[-1]
+    length = math.hypot(bx - ax, by - ay)
+
+    def overlap(e) -> float:
+        if length == 0.0 or e.segment().distance(seg) > length:
+            return 0.0
+        tx, ty = e.tangent
+        s0 = (ax - e.a[0]) * tx + (ay - e.a[1]) * ty
+        s1 = (bx - e.a[0]) * tx + (by - e.a[1]) * ty
+        lo, hi = max(min(s0, s1), 0.0), min(max(s0, s1), e.length)
+        return max(hi - lo, 0.0) * abs((bx - ax) * tx + (by - ay) * ty) / length
+
+    return min(edges, key=lambda e: (-overlap(e), e.segment().distance(seg)), default=None)

@@ -162,9 +162,10 @@ class Sizes(Rule):
 
 
 #: The largest magnitude of a coordinate or length mplan plans with (in the file's units). Far
-#: beyond any real workcell (1e12 mm is a million kilometres), and small enough that areas,
-#: squared distances and the solvers' intermediate products stay far from overflow.
-MAX_COORDINATE = 1e12
+#: beyond any real workcell (1e15 mm is a million million kilometres); there a double's step is
+#: already 0.125 units, so only very large scenes keep their precision (E415 judges that), and
+#: areas, squared distances and the solvers' products stay far from overflow.
+MAX_COORDINATE = 1e15
 
 
 def _shape_points(shape):

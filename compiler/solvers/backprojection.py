@@ -46,6 +46,8 @@ from shapely.geometry.base import BaseGeometry
 from mplan.runtime import mechanics as mech
 from mplan.runtime.world import World
 
+from ..geometry import snap_grid
+
 #: Work budget of one arrangement (docs/preimage.md): rays cast (reflections included) per
 #: critical ray, with a floor for small scenes (ordinary scenes cast 1 to 3 per critical ray);
 #: rounds of reflections (a control error near 90 deg bounces rays about 1 / (90 deg - theta)
@@ -89,8 +91,8 @@ def split_geometry(g: BaseGeometry | None) -> tuple[list[Polygon], list[LineStri
 
 
 def grid_size(world: World) -> float:
-    """Snap-rounding grid: a power of ten near 1e-9 of the scene's size."""
-    return 10.0 ** math.floor(math.log10(max(world.size, 1.0) * 1e-9))
+    """Snap-rounding grid (`compiler.geometry.snap_grid`)."""
+    return snap_grid(world)
 
 
 def is_degenerate_cone(world: World) -> bool:

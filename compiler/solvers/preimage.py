@@ -33,6 +33,7 @@ from shapely.geometry.base import BaseGeometry
 from mplan.runtime.mechanics import possible_slide_directions
 from mplan.runtime.world import World
 
+from ..geometry import containment_tolerance
 from .backprojection import (
     EMPTY,
     ArrangementTooLarge,
@@ -103,17 +104,18 @@ def describe_edge(world: World, edge) -> str:
         key = (round(nx), round(ny)) if abs(abs(nx) + abs(ny) - 1) < 1e-9 else None
         name = side.get(key) if key else None
         return f"the {name} of the bounds" if name else \
-            f"the bounds' edge {_pt(edge.a)}-{_pt(edge.b)}"
+            f"the bounds' edge {_pt(world.to_world_xy(edge.a))}-{_pt(world.to_world_xy(edge.b))}"
     side = {(0, 1): "top", (0, -1): "bottom", (1, 0): "right side", (-1, 0): "left side"}
     key = (round(nx), round(ny)) if abs(abs(nx) + abs(ny) - 1) < 1e-9 else None
     name = side.get(key) if key else None
     if name:
         return f"the {name} of obstacle '{edge.obstacle}'"
-    return f"the edge {_pt(edge.a)}-{_pt(edge.b)} of obstacle '{edge.obstacle}'"
+    return (f"the edge {_pt(world.to_world_xy(edge.a))}-{_pt(world.to_world_xy(edge.b))} "
+            f"of obstacle '{edge.obstacle}'")
 
 
-def _pt(p) -> str:
-    return f"({p[0]:g}, {p[1]:g})"
+def _pt(p) -> str:  # world coordinates, with the digits a far-off scene needs
+    return f"({p[0]:.15g}, {p[1]:.15g})"
 
 
 def _where(world: World, geom: BaseGeometry) -> list[str]:
@@ -132,11 +134,11 @@ def _where(world: World, geom: BaseGeometry) -> list[str]:
             v = vs[0]
             e1, e2 = world.edges[v.incoming], world.edges[v.outgoing]
             names = sorted({repr(e.obstacle) if e.obstacle else "the bounds" for e in (e1, e2)})
-            out.append(f"the corner {_pt(v.point)} ({' / '.join(n.strip(chr(39)) if n != 'the bounds' else n for n in names)})")
+            out.append(f"the corner {_pt(world.to_world_xy(v.point))} ({' / '.join(n.strip(chr(39)) if n != 'the bounds' else n for n in names)})")
         else:  # a landing inside an edge (no control error): name the edge
             best = min(world.edges, key=lambda e: e.segment().distance(p))
             out.append(describe_edge(world, best) if best.segment().distance(p) <= tol
-                       else f"the point {_pt((p.x, p.y))}")
+                       else f"the point {_pt(world.to_world_xy((p.x, p.y)))}")
     return out
 
 
@@ -162,7 +164,7 @@ def sense_trigger(world: World, region_goal: BaseGeometry, reachable: BaseGeomet
     else:
         trig = region_goal.difference(outside.buffer(2 * eps))
     polys, _, _ = split_geometry(trig)
-    polys = [p for p in polys if p.area > 1e-12 * max(world.size, 1.0) ** 2]
+    polys = [p for p in polys if p.area > 1e-12 * world.size ** 2]
     return shapely.union_all(polys) if polys else EMPTY
 
 
@@ -172,7 +174,7 @@ class _Planner:
         self.goal = goal
         self.dirs = [float(d) for d in directions]
         self.termination = termination
-        self.tol = max(1e3 * grid_size(world), 10 * world.tolerance)
+        self.tol = containment_tolerance(world)
         gpolys, glines, gpts = split_geometry(goal)
         self.region_goal = shapely.union_all(gpolys) if gpolys else EMPTY
         self.edge_goal = bool(glines or gpts)
