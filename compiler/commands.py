@@ -215,8 +215,6 @@ def _report_unwritten(failed: list[str], stale: list[str], *, keep_going: bool) 
 def cmd_run(args) -> int:
     from mplan.runtime.scripting import run_program
 
-    from .solvers.squeeze import DEFAULT_MARGIN_FLOOR_RAD
-
     result, code = _compile(args)
     failed = _failed_task_names(result, args.task) if result is not None else []
     if code != EXIT_OK and not (args.keep_going and failed):
@@ -224,22 +222,18 @@ def cmd_run(args) -> int:
     progress = _Progress(sum(1 for _ in result.tasks) * args.runs) if sys.stderr.isatty() else None
     all_ok = True
     for task in result.tasks:
-        orient = task.kind in ("squeeze", "push")
-        # the nature turns every action by up to the task's gripper error (the default margin
-        # floor when the task states none: the precision every plan is made to tolerate)
-        stated = math.radians(task.document.get("gripper_error_deg") or 0.0) if orient else 0.0
-        error = stated or (DEFAULT_MARGIN_FLOOR_RAD if orient else 0.0)
+        # the nature turns every squeeze or push by up to the program's gripper error
         summary = run_program(task.program, runs=args.runs, nature=args.nature, seed=args.seed,
-                              on_run=(lambda i, rec: progress.tick()) if progress else None,
-                              gripper_error=error)
+                              on_run=(lambda i, rec: progress.tick()) if progress else None)
         all_ok &= summary.ok
         if progress:
             progress.clear()
         steps = len(task.program.steps)
         head = (f"{task.name} ({task.kind}): {steps} step(s), "
                 f"{summary.successes}/{summary.runs} runs reached the goal with certainty")
-        if orient:
-            print(f"{head}; {_orientation_report(task.program, summary, error, stated, args)}")
+        if task.kind in ("squeeze", "push"):
+            stated = bool(task.document.get("gripper_error_deg"))
+            print(f"{head}; {_orientation_report(task.program, summary, stated, args)}")
         else:
             print(f"{head}; {_duration_report(summary.step_times, steps)}")
         for err in sorted(set(summary.errors))[:5]:
@@ -251,12 +245,13 @@ def cmd_run(args) -> int:
     return EXIT_OK if all_ok else EXIT_ERRORS
 
 
-def _orientation_report(program, summary, error: float, stated: float, args) -> str:
+def _orientation_report(program, summary, stated: bool, args) -> str:
     """Where the parts really ended: spread and worst deviation from the planned orientation."""
     from mplan.runtime.squeeze_physics import orientation_deviations
 
     source = "the task's gripper error" if stated else "the default margin floor"
-    what = f"{program.kind} errors within +-{math.degrees(error):.4g} deg ({source}, {args.nature})"
+    what = (f"{program.kind} errors within +-{math.degrees(program.gripper_error):.4g} deg "
+            f"({source}, {args.nature})")
     if not summary.final_orientations or not program.final_orientations:
         return f"{what}: no final orientation observed"
     period = program.period or 2 * math.pi

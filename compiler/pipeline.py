@@ -138,6 +138,8 @@ def _compile_orient(plan: PlanFile, task: Task, *, samples: int, seed: int, **_)
         task=task.name.text, kind=kind,
         steps=tuple(step_type(s.angle_rad) for s in verified.steps),
         part=tuple(verified.model_part or vertices), period=verified.period_rad,
+        center=part.center.xy if kind == "push" and part.center else None,
+        gripper_error=gripper_error or floor,  # the error the plan's margin covers
         final_orientations=tuple(verified.final_orientations_rad),
         verification=verified.verification,
     )

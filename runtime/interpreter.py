@@ -235,7 +235,7 @@ def _execute_orientation(program: Program, robot: Robot, trace, watchdog: Watchd
             fn = squeeze_function()
         elif isinstance(step, Push):
             _robot_call(watchdog, where, _method(robot, "push", where), step.angle)
-            fn = push_function()
+            fn = push_function(program.center)
         else:
             raise ExecutionError(f"step {n}: {type(step).__name__} in a {program.kind} program")
         oi = oi.after(fn, program.part, step.angle)

@@ -11,6 +11,7 @@ Both are immutable; updates return new I-states.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -147,9 +148,10 @@ def squeeze_function():
     return simulate_squeeze_many
 
 
-def push_function():
-    """`simulate_push_many(vertices, orientations, angle)` from the squeeze physics module."""
-    return simulate_push_many
+def push_function(center=None):
+    """`simulate_push_many(vertices, orientations, angle)` about `center` (None: the area
+    centroid) from the squeeze physics module."""
+    return functools.partial(simulate_push_many, center=center)
 
 
 @dataclass(frozen=True)

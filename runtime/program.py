@@ -65,6 +65,10 @@ class Program:
     goal: BaseGeometry | None = None  # reach: task goal
     part: tuple[tuple[float, float], ...] | None = None  # squeeze/push: part polygon vertices
     period: float | None = None  # squeeze: symmetry period T (radians)
+    center: tuple[float, float] | None = None  # push: the part's centre of mass (None: centroid)
+    #: squeeze/push: the angle error (radians) every action may have, which the plan's margin
+    #: covers: the task's `gripper error`, or the margin floor when it states none
+    gripper_error: float = 0.0
     final_orientations: tuple[float, ...] = ()
     verification: dict = field(default_factory=dict)
 
@@ -85,6 +89,9 @@ class Program:
             "part": [[float(x), float(y)] for x, y in self.part] if self.part is not None else None,
             "period_deg": math.degrees(self.period) if self.period is not None else None,
             "period_rad": self.period,
+            "center": [float(c) for c in self.center] if self.center is not None else None,
+            "gripper_error_deg": math.degrees(self.gripper_error),
+            "gripper_error_rad": self.gripper_error,
             "final_orientations_deg": [math.degrees(a) for a in self.final_orientations],
             "final_orientations_rad": [float(a) for a in self.final_orientations],
             "verification": dict(self.verification),
@@ -105,6 +112,8 @@ class Program:
             goal=_geom(d.get("goal")),
             part=tuple((float(x), float(y)) for x, y in d["part"]) if d.get("part") is not None else None,
             period=_angle(d, "period"),
+            center=tuple(float(c) for c in d["center"]) if d.get("center") is not None else None,
+            gripper_error=_angle(d, "gripper_error") or 0.0,
             final_orientations=tuple(finals),
             verification=dict(d.get("verification") or {}),
         )

@@ -71,7 +71,8 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
                 robot_factory: Callable[[], object] | None = None, dt: float | None = None,
                 max_time: float | None = None, on_run: Callable[[int, dict], None] | None = None,
                 call_timeout: float | None = DEFAULT_CALL_TIMEOUT,
-                script_timeout: float | None = None, gripper_error: float = 0.0) -> RunSummary:
+                script_timeout: float | None = None,
+                gripper_error: float | None = None) -> RunSummary:
     """Execute `runs` times, each with a fresh robot; `on_run(n, record)` after each run
     (runs are numbered from 1; run n uses seed `seed + n - 1`).
 
@@ -80,9 +81,11 @@ def run_program(program: Program, *, runs: int = 1, nature: str = "random", seed
     recorded with its error and the next run goes on. `call_timeout` bounds each call of a
     `robot_factory` robot in wall-clock seconds, `script_timeout` all runs together (runs not
     started in time fail). `gripper_error`: the simulator's nature turns every squeeze / push
-    by up to this angle."""
+    by up to this angle (default: the program's own, the error its plan was made to tolerate)."""
     if seed < 0:
         raise ValueError(f"seed must be at least 0, not {seed}")
+    if gripper_error is None:
+        gripper_error = program.gripper_error
     default_dt, default_max = default_timing(program)
     dt = default_dt if dt is None else dt
     max_time = default_max if max_time is None else max_time

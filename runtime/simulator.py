@@ -24,6 +24,7 @@ executed exactly; ties go to the extreme opposite to the previous error.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -174,8 +175,15 @@ class Simulator:
             raise RuntimeError("this simulator has no part to manipulate")
         error = self._action_error(name, angle)
         self.action_errors.append(error)
-        physics = getattr(squeeze_physics, name)
-        self.orientation = float(physics(list(self.program.part), self.orientation, angle + error))
+        many = self._physics(name)
+        self.orientation = float(many(list(self.program.part), np.array([self.orientation]),
+                                      angle + error)[0])
+
+    def _physics(self, name: str):
+        """The vectorised physics of an action: squeeze, or push about the part's centre."""
+        if name in ("simulate_push", "simulate_push_many"):
+            return functools.partial(squeeze_physics.simulate_push_many, center=self.program.center)
+        return squeeze_physics.simulate_squeeze_many
 
     def _action_error(self, name: str, angle: float) -> float:
         e = self.gripper_error
@@ -197,14 +205,13 @@ class Simulator:
         rest = list(prog.steps[done + 1:])
         previous = self.action_errors[-1] if self.action_errors else -e
         candidates = np.linspace(-e, e, 9)
-        after = getattr(squeeze_physics, name + "_many")(
+        after = self._physics(name)(
             list(prog.part), np.full(len(candidates), self.orientation), angle + candidates)
         gain = np.zeros(len(candidates))
         for first_sign in (0.0, 1.0, -1.0):  # rest exact, or alternating extremes
             finals = after
             for j, step in enumerate(rest):
-                many = squeeze_physics.simulate_push_many if isinstance(step, Push) \
-                    else squeeze_physics.simulate_squeeze_many
+                many = self._physics("simulate_push" if isinstance(step, Push) else "simulate_squeeze")
                 finals = many(list(prog.part), finals, step.angle + first_sign * e * (-1) ** j)
             if prog.final_orientations:
                 dev = squeeze_physics.orientation_deviations(finals, prog.final_orientations,
