@@ -270,6 +270,15 @@ class Task:
             return tuple(2.0 * math.pi * i / n for i in range(n))
         return self.directions.radians()
 
+    def direction_count(self) -> int:
+        """How many candidate directions, without building them (a count may be huge)."""
+        if self.directions is None:
+            return self.DEFAULT_DIRECTIONS
+        c = self.directions.count
+        if c is not None:
+            return int(c.value) if math.isfinite(c.value) and c.value > 0 else 0
+        return len(self.directions.radians())
+
     def step_limit(self) -> int:
         return int(self.max_steps.value) if self.max_steps is not None else self.DEFAULT_MAX_STEPS
 

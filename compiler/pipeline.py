@@ -168,6 +168,8 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
     start_abs, goal_abs = start_geometry(task), goal_geometry(task)
     start, goal = world.to_local(start_abs), world.to_local(goal_abs)
     try:
+        if task.direction_count() > preimage.MAX_DIRECTIONS:  # refused before it is built
+            preimage.refuse_directions(task.direction_count())
         result = _zero_step_plan(world, start, goal) or preimage.plan_reach(
             world, start, goal, directions_rad=task.direction_angles(),
             max_steps=task.step_limit(), termination=task.termination())

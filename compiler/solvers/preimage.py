@@ -278,6 +278,14 @@ class _Planner:
         return None
 
 
+def refuse_directions(count: int):
+    """Raise the budget failure for more candidate directions than MAX_DIRECTIONS."""
+    raise PlanningBudgetExceeded(
+        f"{count} candidate directions are more than the planner's maximum of "
+        f"{MAX_DIRECTIONS} (one every {360 / MAX_DIRECTIONS:g} deg): every direction costs "
+        f"a forward projection per start set and level")
+
+
 def plan_reach(world: World, start: BaseGeometry, goal: BaseGeometry, *, directions_rad,
                max_steps: int, termination: str = "auto") -> ReachPlan:
     """Fewest-commands plan (<= max_steps) from `start` to `goal`; raises NoPlan with a reason."""
@@ -287,10 +295,7 @@ def plan_reach(world: World, start: BaseGeometry, goal: BaseGeometry, *, directi
     if not dirs:
         raise NoPlan("no candidate directions")
     if len(dirs) > MAX_DIRECTIONS:
-        raise PlanningBudgetExceeded(
-            f"{len(dirs)} candidate directions are more than the planner's maximum of "
-            f"{MAX_DIRECTIONS} (one every {360 / MAX_DIRECTIONS:g} deg): every direction costs "
-            f"a forward projection per start set and level")
+        refuse_directions(len(dirs))
     if world.control_error >= math.pi / 2:
         raise NoPlan("the control error is 90 degrees or more: no command makes progress")
     if max_steps < 1:

@@ -60,12 +60,14 @@ def test_control_error_near_90_deg_ends_quickly_naming_the_cause(tmp_path, degre
     assert "internal" not in msg
 
 
-def test_many_directions_stop_at_once(tmp_path):
-    path = variant(tmp_path, "directions 24 ", "directions 100000 ")
+@pytest.mark.parametrize("count", ["100000", "1000000000"])
+def test_many_directions_stop_at_once(tmp_path, count):
+    # a billion directions must be refused before they are built (12 s and 1.4 GB for 3e7)
+    path = variant(tmp_path, "directions 24 ", f"directions {count} ")
     elapsed, codes, msg = compiled(path)
     assert elapsed < 5.0
     assert codes == ["W711", "E700"]
-    assert "100000 candidate directions" in msg and f"maximum of {MAX_DIRECTIONS}" in msg
+    assert f"{count} candidate directions" in msg and f"maximum of {MAX_DIRECTIONS}" in msg
 
 
 def test_huge_friction_stops_at_the_task_budget(tmp_path):
