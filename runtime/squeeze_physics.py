@@ -48,6 +48,7 @@ from functools import lru_cache
 import numpy as np
 
 __all__ = [
+    "TWO_PI",
     "REL_TOL",
     "MAX_STEP",
     "convex_hull",
@@ -59,6 +60,8 @@ __all__ = [
     "orientation_deviations",
 ]
 
+#: One full turn (rad): the period of orientations, and of the push (radius) function.
+TWO_PI = 2.0 * math.pi
 #: Tolerance relative to the part's size (bounding-box diagonal); rates of
 #: change of the width below ``REL_TOL * size`` count as zero.
 REL_TOL = 1e-9
@@ -306,7 +309,7 @@ def simulate_squeeze_many(vertices, orientations, angle) -> np.ndarray:
     x = np.asarray(orientations, dtype=float)
     u = np.broadcast_to(np.asarray(angle, dtype=float), x.shape)
     alpha = model.descend(u - x)
-    return np.mod(u - alpha, 2 * math.pi)
+    return np.mod(u - alpha, TWO_PI)
 
 
 def simulate_squeeze(vertices, orientation_rad: float, angle_rad: float) -> float:
@@ -336,11 +339,11 @@ def simulate_push_many(vertices, orientations, angle, center=None) -> np.ndarray
     centroid of the polygon) in the direction ``angle - orientation`` decreases.
     """
     c = polygon_centroid(vertices) if center is None else np.asarray(center, dtype=float)
-    model = _model(vertices, 2 * math.pi, center=c)
+    model = _model(vertices, TWO_PI, center=c)
     x = np.asarray(orientations, dtype=float)
     u = np.broadcast_to(np.asarray(angle, dtype=float), x.shape)
     alpha = model.descend(u - x)
-    return np.mod(u - alpha, 2 * math.pi)
+    return np.mod(u - alpha, TWO_PI)
 
 
 def simulate_push(vertices, orientation_rad: float, angle_rad: float, center=None) -> float:

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mplan.runtime.squeeze_physics import REL_TOL as PHYSICS_REL_TOL
+from mplan.runtime.squeeze_physics import TWO_PI
 from mplan.runtime.squeeze_physics import convex_hull as physics_convex_hull
 
 from .part_tolerance import (
@@ -60,7 +61,6 @@ __all__ = [
 #: The single tolerance of the solver, relative to the part's size.
 REL_TOL = PHYSICS_REL_TOL  # one tolerance for planner and physics
 
-TWO_PI = 2.0 * math.pi
 _BISECT_ITERS = 44  # interval halvings: T/4 * 2**-44 < 1e-13 rad
 #: The smallest robustness margin a plan may have unless the task states its gripper error:
 #: no gripper, part or camera distinguishes orientations closer than a hundredth of a degree.

@@ -36,10 +36,10 @@ from mplan.compiler.solvers.squeeze import (
     part_model,
 )
 from mplan.runtime import squeeze_physics
+from mplan.runtime.squeeze_physics import TWO_PI
 
 __all__ = ["VerificationFailed", "verify_squeeze_plan", "verify_push_plan", "propagate_intervals"]
 
-TWO_PI = 2.0 * math.pi
 #: Agreement required between simulated and predicted final orientations (rad).
 SIM_TOL = 1e-6
 #: Agreement required in the exact check (rad).
