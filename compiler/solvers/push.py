@@ -16,7 +16,7 @@ a local minimum.  Conventions mirror :mod:`mplan.compiler.solvers.squeeze`:
   bounding box: a polygon that is k-fold symmetric within its tolerance (and has no
   declared centre) is planned as its exactly symmetric version.
 
-``plan_push`` returns a :class:`~mplan.compiler.solvers.squeeze.SqueezePlan`
+``plan_push`` returns a :class:`~mplan.compiler.solvers.orient_search.SqueezePlan`
 with ``kind == "push"``: ``steps`` are fence angles (first at 0),
 ``period_rad`` the period of the push function (2 pi unless the part is
 rotationally symmetric about c, so an asymmetric part is oriented completely),
@@ -27,7 +27,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from mplan.compiler.solvers.part_tolerance import (
+from mplan.runtime.squeeze_physics import REL_TOL, TWO_PI
+
+from .orient_search import SqueezePlan, make_plan
+from .part_model import (
+    DegeneratePart,
+    PartModel,
+    as_points,
+    check_size,
+    part_size,
+    relative_hull,
+)
+from .part_tolerance import (
     EXACT_SYMMETRY,
     centred,
     corners,
@@ -36,22 +47,7 @@ from mplan.compiler.solvers.part_tolerance import (
     part_tolerance,
     symmetrize,
 )
-from mplan.compiler.solvers.squeeze import (
-    REL_TOL,
-    TWO_PI,
-    DegeneratePart,
-    PartModel,
-    SqueezeFunction,
-    SqueezePlan,
-    _as_points,
-    _check_size,
-    _extrema,
-    _make_plan,
-    _pieces,
-    _Piecewise,
-    _relative_hull,
-    _size,
-)
+from .support_function import Piecewise, SqueezeFunction, extrema, pieces
 
 __all__ = ["RadiusFunction", "polygon_centroid", "push_model", "radius_function", "push_function",
            "plan_push"]
@@ -59,13 +55,13 @@ __all__ = ["RadiusFunction", "polygon_centroid", "push_model", "radius_function"
 
 def polygon_centroid(vertices) -> np.ndarray:
     """Area centroid of the simple polygon with these vertices (in order)."""
-    origin, rel = centred(_as_points(vertices))  # relative: exact far from the origin
+    origin, rel = centred(as_points(vertices))  # relative: exact far from the origin
     scale = exact_scale(rel)  # exact rescaling: no overflow for huge parts
     p = rel / scale
     q = np.roll(p, -1, axis=0)
     cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
     area = 0.5 * float(cross.sum())
-    size = _size(p)
+    size = part_size(p)
     if abs(area) <= REL_TOL * size * size:
         raise DegeneratePart("polygon has zero area: no centre of mass")
     cx = float(((p[:, 0] + q[:, 0]) * cross).sum()) / (6 * area)
@@ -82,19 +78,23 @@ class RadiusFunction:
     def __init__(self, hull: np.ndarray, center):
         self.hull = hull
         self.center = np.asarray(center, dtype=float)
-        self.size = _size(hull)
-        breaks, w = _pieces(hull, TWO_PI, center=self.center)
-        self._f = _Piecewise(breaks, w, TWO_PI, self.size)
+        self.size = part_size(hull)
+        breaks, w = pieces(hull, TWO_PI, center=self.center)
+        self._f = Piecewise(breaks, w, TWO_PI, self.size)
         # pieces are concave where positive: the minimum is at a breakpoint
         ends = self._f.evaluate(breaks[:-1])
         if np.min(ends) <= self._f.tol:
             raise DegeneratePart("the centre of mass must lie strictly inside the part's hull")
-        mins, maxs = _extrema(self._f)
+        mins, maxs = extrema(self._f)
         self.minima = np.sort(np.mod(mins, TWO_PI))
         self.maxima = np.sort(np.mod(maxs, TWO_PI))
 
     def evaluate(self, phi) -> np.ndarray:
         return self._f.evaluate(phi)
+
+    def push_function(self) -> SqueezeFunction:
+        """The push function this radius function induces (full period 2 pi)."""
+        return SqueezeFunction(self.minima, self.maxima, TWO_PI)
 
 
 def _center(vertices, center):
@@ -105,9 +105,9 @@ def push_model(vertices, center):
     """(model, polygon as planned, centre): relative to the bounding box centre; the
     polygon symmetrized when it is symmetric within its tolerance and has no declared
     centre (a declared centre breaks the symmetry of the mass distribution)."""
-    pts = _as_points(vertices)
+    pts = as_points(vertices)
     tol = part_tolerance(pts)
-    _check_size(tol)
+    check_size(tol)
     origin, rel = centred(pts)
     polygon = rel
     sym_order, shift = 1, 0.0
@@ -119,7 +119,7 @@ def push_model(vertices, center):
             if sym.residual > EXACT_SYMMETRY * tol.size:
                 polygon = symmetrize(ring, sym)
                 shift = sym.residual
-    hull = _relative_hull(polygon, tol)
+    hull = relative_hull(polygon, tol)
     c = _center(polygon, None) if center is None else np.asarray(center, dtype=float) - origin
     if not np.all(np.isfinite(c)) or c.shape != (2,):
         raise ValueError(f"center must be a finite (x, y) point, got {center!r}")
@@ -134,17 +134,15 @@ def radius_function(vertices, center=None) -> RadiusFunction:
 
 def push_function(vertices, center=None) -> SqueezeFunction:
     """The push function as a step function on [0, 2 pi) (see SqueezeFunction)."""
-    rf = radius_function(vertices, center)
-    return SqueezeFunction(rf.minima, rf.maxima, TWO_PI)
+    return radius_function(vertices, center).push_function()
 
 
 def plan_push(vertices, *, center=None, gripper_error_rad: float = 0.0,
               margin_floor_rad: float = 0.0) -> SqueezePlan:
     """Shortest push plan (unverified), same search, margin and floor rules as plan_squeeze."""
     model, polygon, c = push_model(vertices, center)
-    rf = RadiusFunction(model.hull, c)
-    sf = SqueezeFunction(rf.minima, rf.maxima, TWO_PI)
-    given = tuple((float(x), float(y)) for x, y in _as_points(vertices))
+    sf = RadiusFunction(model.hull, c).push_function()
+    given = tuple((float(x), float(y)) for x, y in as_points(vertices))
     part = model.absolute(polygon) if model.symmetrized else given
-    return _make_plan(model, sf, float(gripper_error_rad), "push", float(margin_floor_rad),
-                      model_part=part)
+    return make_plan(model, sf, float(gripper_error_rad), "push", float(margin_floor_rad),
+                     model_part=part)

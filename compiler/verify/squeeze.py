@@ -27,16 +27,12 @@ import math
 
 import numpy as np
 
-from mplan.compiler.solvers.squeeze import (
-    REL_TOL,
-    PartModel,
-    SqueezeFunction,
-    SqueezePlan,
-    WidthFunction,
-    part_model,
-)
+from mplan.compiler.solvers.orient_search import SqueezePlan
+from mplan.compiler.solvers.part_model import PartModel, part_model
+from mplan.compiler.solvers.squeeze import WidthFunction
+from mplan.compiler.solvers.support_function import SqueezeFunction
 from mplan.runtime import squeeze_physics
-from mplan.runtime.squeeze_physics import TWO_PI
+from mplan.runtime.squeeze_physics import REL_TOL, TWO_PI
 
 __all__ = ["VerificationFailed", "verify_squeeze_plan", "verify_push_plan", "propagate_intervals"]
 
@@ -260,8 +256,7 @@ def _part_of(vertices, plan: SqueezePlan):
 def verify_squeeze_plan(vertices, plan: SqueezePlan, *, samples: int = 10000, seed: int = 0) -> SqueezePlan:
     """Return ``plan`` with ``verification`` filled in, or raise VerificationFailed."""
     model = part_model(vertices)  # raises DegeneratePart early
-    wf = WidthFunction(model.hull)
-    sf = SqueezeFunction(wf._minima_pi, wf._maxima_pi, math.pi)
+    sf = WidthFunction(model.hull).squeeze_function()
     what = "quasi-static width descent"
     sim = squeeze_physics.simulate_squeeze_many
     out = _verify(_part_of(vertices, plan), plan, sf, sim, samples, seed, what)

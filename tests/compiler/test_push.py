@@ -6,13 +6,14 @@ from collections import deque
 import numpy as np
 import pytest
 
+from mplan.compiler.solvers.orient_search import NoPlan
+from mplan.compiler.solvers.part_model import DegeneratePart
 from mplan.compiler.solvers.push import (
     plan_push,
     polygon_centroid,
     push_function,
     radius_function,
 )
-from mplan.compiler.solvers.squeeze import DegeneratePart, NoPlan
 from mplan.compiler.verify.squeeze import verify_push_plan
 from mplan.runtime.squeeze_physics import simulate_push_many
 
