@@ -11,7 +11,7 @@ import math
 import os
 import sys
 
-from mplan.runtime.scripting import positive_count, seed_number
+from mplan.runtime.scripting import NATURES, positive_count, seed_number
 
 from .diagnostics import Diagnostic, render_text
 from .outputs import (
@@ -44,7 +44,7 @@ def register(sub) -> None:
     r.add_argument("--task", metavar="NAME", help="only this task (default: every task)")
     r.add_argument("--runs", type=positive_count, default=1,
                    help="executions per task, each from its own start (default 1)")
-    r.add_argument("--nature", choices=("random", "extremes", "adversarial"), default="random",
+    r.add_argument("--nature", choices=NATURES, default="random",
                    help="how the simulator chooses within the errors: random, the cone's "
                         "extremes, or adversarially (default random)")
     r.add_argument("--seed", type=seed_number, default=0, help="seed of the first run, >= 0 (default 0)")

@@ -14,12 +14,11 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from .compliant import NATURES
 from .interpreter import ExecutionError, RobotFault, execute, safe_text
 from .program import Program
 from .simulator import Simulator
 from .watchdog import DEFAULT_CALL_TIMEOUT, CallTimeout, Watchdog
-
-NATURES = ("random", "extremes", "adversarial")
 
 
 @dataclass

@@ -28,14 +28,13 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime import compliant
+from mplan.runtime.compliant import NATURES
 from mplan.runtime.world import World
 
 from ..solvers.backprojection import grid_size, split_geometry
 from ..solvers.preimage import ReachPlan, sense_trigger
 
 __all__ = ["VerificationFailed", "verify_reach_plan", "sample_points"]
-
-NATURES = ("random", "extremes", "adversarial")
 
 
 class VerificationFailed(Exception):
