@@ -17,6 +17,11 @@ from shapely.geometry.base import BaseGeometry
 from .world import World
 
 FORMAT = "mplan.program/1"
+#: How a move step ends (see `interpreter`): "stick", the robot has stopped and every position
+#: where it can stick is in the subgoal; "sense", every possible position is in the subgoal.
+STEP_TERMINATIONS = ("stick", "sense")
+#: What a reach task may ask for: one of STEP_TERMINATIONS, or "auto" (the planner chooses).
+TERMINATIONS = ("auto", *STEP_TERMINATIONS)
 
 #: A move step's time bound is this many times the longest termination time the compiler's
 #: simulation saw for the step (`step_time_bound`): the interpreter stops a step that runs
@@ -49,8 +54,9 @@ class MotionCommand:
     time_bound: float | None = None  # the step's longest allowed duration (None: the run's max_time)
 
     def __post_init__(self):
-        if self.termination not in ("stick", "sense"):
-            raise ValueError(f"termination must be 'stick' or 'sense', not {self.termination!r}")
+        if self.termination not in STEP_TERMINATIONS:
+            allowed = " or ".join(repr(t) for t in STEP_TERMINATIONS)
+            raise ValueError(f"termination must be {allowed}, not {self.termination!r}")
         if self.time_bound is not None and not (math.isfinite(self.time_bound) and self.time_bound > 0):
             raise ValueError(f"time_bound must be a positive finite number, not {self.time_bound!r}")
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from math import isfinite
 
+from mplan.runtime.program import TERMINATIONS
+
 from ..diagnostics import Diagnostic
 from ..model import (
     Angle,
@@ -20,7 +22,6 @@ from . import Rule, rule
 from .names import did_you_mean
 
 KNOWN_UNITS = ("unitless", "mm", "cm", "m", "in", "ft", "um")
-TERMINATIONS = ("auto", "stick", "sense")
 
 
 def _angles(plan: PlanFile):
@@ -123,7 +124,7 @@ class Settings(Rule):
                 n = t.terminate
                 yield Diagnostic("E206", f"unknown termination '{n.text}'", n.span,
                                  hint=did_you_mean(n.text, TERMINATIONS)
-                                 or "one of: auto, stick, sense")
+                                 or f"one of: {', '.join(TERMINATIONS)}")
 
 
 def shapes(plan: PlanFile):

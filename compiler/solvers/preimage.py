@@ -31,6 +31,7 @@ from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime.mechanics import possible_slide_directions
+from mplan.runtime.program import TERMINATIONS
 from mplan.runtime.world import World
 
 from .backprojection import (
@@ -45,8 +46,6 @@ from .forward import forward_projection
 __all__ = ["MoveStep", "NoPlan", "PlanningBudgetExceeded", "ReachPlan", "plan_reach",
            "describe_edge", "sense_trigger", "TERMINATIONS", "MAX_DIRECTIONS",
            "task_work_budget"]
-
-TERMINATIONS = ("auto", "stick", "sense")
 
 #: Limit on the number of distinct start sets explored per BFS level.
 MAX_NODES_PER_LEVEL = 400
