@@ -192,6 +192,18 @@ def plan_works(core: StepCore, us, e: float) -> bool:
     return len(cur) == 1
 
 
+def _bisect_largest(lo: float, hi: float, ok) -> float:
+    """Bisection for the supremum of the errors in [lo, hi] where ``ok`` holds (``ok(lo)``
+    does): ``_BISECT_ITERS`` halvings, the last ``lo`` that passed."""
+    for _ in range(_BISECT_ITERS):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 def exact_margin(core: StepCore, us, slacks, action_period: float) -> float:
     """Supremum of the errors the plan tolerates (exact interval propagation).
 
@@ -206,29 +218,16 @@ def exact_margin(core: StepCore, us, slacks, action_period: float) -> float:
     base = 0.25 * min(slacks)
     if not plan_works(core, us, base * (1 + 1e-9) + 1e-15):
         return base
-    lo, hi = base, 0.5 * core.T
-    for _ in range(_BISECT_ITERS):
-        mid = 0.5 * (lo + hi)
-        if plan_works(core, us, mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    return _bisect_largest(base, 0.5 * core.T, lambda e: plan_works(core, us, e))
 
 
 def _best_failing(core: StepCore, e_req: float, action_period: float, what: str):
     """No plan reaches ``e_req``: the plan with the largest margin any plan of this kind
     reaches, returned if it reaches ``e_req`` after all (the exact margin can exceed the
     search's), else NoPlan stating it."""
-    lo, hi = 0.0, e_req
     if backward_search(core, 0.0) is None:  # pragma: no cover - Goldberg: always solvable
         raise NoPlan(f"no {what} plan exists for this part")
-    for _ in range(_BISECT_ITERS):
-        mid = 0.5 * (lo + hi)
-        if backward_search(core, mid) is not None:
-            lo = mid
-        else:
-            hi = mid
+    lo = _bisect_largest(0.0, e_req, lambda e: backward_search(core, e) is not None)
     best = backward_search(core, lo)
     us, final, slacks = recover_actions(core, best)
     margin = exact_margin(core, us, slacks, action_period)
@@ -251,15 +250,12 @@ def best_plan(core: StepCore, e_req: float, action_period: float, what: str):
         return _best_failing(core, e_req, action_period, what)
     k0 = len(intervals)
     if k0 > 0:  # maximise the margin among plans of the shortest length
-        lo, hi = e_req, 0.25 * core.T
-        for _ in range(_BISECT_ITERS):
-            mid = 0.5 * (lo + hi)
-            r = backward_search(core, mid)
-            if r is not None and len(r) <= k0:
-                lo = mid
-            else:
-                hi = mid
-        intervals = backward_search(core, lo)
+
+        def as_short(e: float) -> bool:
+            r = backward_search(core, e)
+            return r is not None and len(r) <= k0
+
+        intervals = backward_search(core, _bisect_largest(e_req, 0.25 * core.T, as_short))
     us, final, slacks = recover_actions(core, intervals)
     margin = exact_margin(core, us, slacks, action_period)
     return us, final, margin
