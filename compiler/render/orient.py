@@ -23,10 +23,10 @@ import numpy as np
 
 from mplan.runtime import squeeze_physics as physics
 from mplan.runtime.program import Program
+from mplan.runtime.squeeze_physics import TWO_PI
 
 from .svg import Ids, num, render_template, step_colour
 
-TWO_PI = 2.0 * math.pi
 #: Initial orientations drawn in the plan panel (degrees): spread out, none at a symmetry.
 INITIAL_ORIENTATIONS_DEG = (20.0, 75.0, 140.0, 235.0, 305.0)
 SAMPLES = 721
@@ -158,102 +158,22 @@ def orient_svg(task, *, id_prefix: str = "", plan=None, standalone: bool = True,
     initial = [math.radians(d) for d in initial_deg]
     poses = simulate_poses(vertices, kind, angles, initial, center)
     verb = "push" if kind == "push" else "squeeze"
-    fn = "radius" if kind == "push" else "diameter"
 
     width = WIDTH_PX
     pad, gap = 16.0, 22.0
-    # ---- panel 1: the part and its hull, orientation 0
-    ref = hull.mean(axis=0) if center is None else np.asarray(center)
-    size = float(max(np.ptp(vertices[:, 0]), np.ptp(vertices[:, 1]))) or 1.0
     p1 = 200.0
-    scale1 = 0.8 * p1 / size
-    cx1, cy1 = pad + p1 / 2, pad + 24 + p1 / 2
-    mid = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
-
-    def place1(pts):
-        return [(cx1 + (x - mid[0]) * scale1, cy1 - (y - mid[1]) * scale1) for x, y in pts]
-
-    part_panel = {
-        "x": pad, "y": pad + 24, "w": p1, "h": p1,
-        "part": _pts(place1(vertices)), "hull": _pts(place1(hull)),
-        "center": place1([ref])[0], "marker": place1([vertices[0]])[0],
-        "part_id": ids("part"), "hull_id": ids("convex-hull"),
-    }
-    # ---- panel 2: the diameter / radius function
-    deg = np.degrees(cv.alpha)
+    ref = hull.mean(axis=0) if center is None else np.asarray(center)
+    part_panel = _part_panel(vertices, hull, ref, ids, pad, p1)
     px0 = pad + p1 + 60
     pw = width - px0 - pad
-    vlo, vhi = float(cv.value.min()), float(cv.value.max())
-    spread = vhi - vlo or 1.0
-    f_plot = _Plot(px0, pad + 24, pw, 170, 0.0, 360.0, vlo - 0.08 * spread, vhi + 0.08 * spread)
-    f_line = " ".join(f"{num(f_plot.px(a))},{num(f_plot.py(v))}" for a, v in zip(deg, cv.value, strict=True))
-    maxima_deg = sorted(float(math.degrees(m)) % 360.0 for m in cv.maxima)
-    minima_deg = sorted(float(math.degrees(m)) % 360.0 for m in cv.minima)
-    basins = _basins(maxima_deg, minima_deg, f_plot, ids)
-    f_value = _evaluator(cv)
-    minima = [{"id": ids(f"minimum-{num(d)}"), "deg": num(d), "x": f_plot.px(d),
-               "y": f_plot.py(f_value(math.radians(d)))} for d in minima_deg]
-    maxima = [{"id": ids(f"maximum-{num(d)}"), "deg": num(d), "x": f_plot.px(d),
-               "y": f_plot.py(f_value(math.radians(d)))} for d in maxima_deg]
-    f_panel = {"plot": f_plot.rect(), "line": f_line, "basins": basins, "minima": minima,
-               "maxima": maxima, "xticks": _xticks(f_plot),
-               "yticks": [{"y": f_plot.py(t), "label": num(t)} for t in _nice_ticks(vlo, vhi)],
-               "title": f"{fn} function {'R' if kind == 'push' else 'D'}(\u03b1)", "id": ids(f"{fn}-function")}
-    # ---- panel 3: the squeeze / push function (step plot)
-    s_lo = min(0.0, float(np.degrees(cv.steps.min())))
-    s_hi = max(360.0, float(np.degrees(cv.steps.max())))
-    s_plot = _Plot(px0, f_plot.y + f_plot.h + 58, pw, 170, 0.0, 360.0, s_lo, s_hi)
-    s_line, s_risers = _step_line(cv, s_plot)
-    s_panel = {"plot": s_plot.rect(), "line": s_line, "risers": s_risers, "xticks": _xticks(s_plot),
-               "yticks": [{"y": s_plot.py(t), "label": num(t)} for t in _nice_ticks(s_lo, s_hi)],
-               "diagonal": (s_plot.px(max(0, s_lo)), s_plot.py(max(0, s_lo)),
-                            s_plot.px(min(360, s_hi)), s_plot.py(min(360, s_hi))),
-               "title": f"{verb} function s(\u03b1)", "id": ids(f"{verb}-function")}
-    # ---- panel 4: the plan, one column per initial orientation, one row per step
+    f_plot, f_panel = _function_panel(cv, kind, ids, px0, pw, pad + 24)
+    s_plot, s_panel = _step_panel(cv, verb, ids, px0, pw, f_plot.y + f_plot.h + 58)
     top = max(part_panel["y"] + p1, s_plot.y + s_plot.h) + 84
     ncol = len(initial)
     label_w = 120.0
     cell = min(130.0, (width - 2 * pad - label_w) / max(ncol, 1))
-    diam = float(np.max(np.hypot(*(hull[:, None, :] - hull[None, :, :]).transpose(2, 0, 1))))
-    scale4 = 0.56 * cell / max(diam, 1e-12)
-    hull_c = hull - ref
-    verts_c = vertices - ref
-    rows = []
-    for r in range(len(angles) + 1):
-        y = top + r * cell
-        u = angles[r - 1] if r else None
-        cells = []
-        for c in range(ncol):
-            x = poses[c][r]
-            cx, cy = pad + label_w + (c + 0.5) * cell, y + cell / 2
-            pv, ph = _posed(verts_c, x), _posed(hull_c, x)
-            # centre the cell on the middle of the part's extent along and across the jaws
-            e = (math.cos(u), math.sin(u)) if u is not None else (1.0, 0.0)
-            f = (-e[1], e[0])
-            pe, pf = ph @ np.array(e), ph @ np.array(f)
-            off = np.array(e) * (pe.max() + pe.min()) / 2 + np.array(f) * (pf.max() + pf.min()) / 2
-            pv, ph = pv - off, ph - off
-            pe, pf = pe - (pe.max() + pe.min()) / 2, pf - (pf.max() + pf.min()) / 2
-
-            def place(pts, cx=cx, cy=cy):
-                return [(cx + px * scale4, cy - py * scale4) for px, py in pts]
-
-            jaws = []
-            if u is not None:
-                half = 0.6 * diam
-                sides = (pe.max(),) if kind == "push" else (pe.min(), pe.max())
-                for k, p in enumerate(sides):
-                    a = np.array(e) * p + np.array(f) * half
-                    b = np.array(e) * p - np.array(f) * half
-                    jaws.append({"id": ids(f"jaw-{r}-{c + 1}-{k + 1}"), "a": place([a])[0], "b": place([b])[0]})
-            cells.append({
-                "id": ids(f"pose-{r}-{c + 1}"), "col": c + 1, "x_deg": num(math.degrees(x) % 360.0),
-                "part": _pts(place(pv)), "hull": _pts(place(ph)),
-                "marker": place([pv[0]])[0], "jaws": jaws, "cx": cx, "cy": cy,
-                "frame": (cx - cell / 2, y, cell, cell),
-            })
-        rows.append({"r": r, "cells": cells, "id": ids(f"step-{r}") if r else ids("initial-poses"), "y": y, "angle_deg": num(math.degrees(u) % 360.0) if u is not None else None,
-                     "colour": step_colour(r - 1) if r else "#555555"})
+    rows = _plan_rows(vertices, hull, ref, kind, angles, poses, ids,
+                      (pad + label_w, top, cell))
     heads = [{"x": pad + label_w + (c + 0.5) * cell, "label": f"x\u2080 = {num(d)}\u00b0"}
              for c, d in enumerate(initial_deg)]
     height = top + (len(angles) + 1) * cell + 40
@@ -268,6 +188,116 @@ def orient_svg(task, *, id_prefix: str = "", plan=None, standalone: bool = True,
                                       f" {', '.join(finals) or '?'}\u00b0)"),
         title=f"{task.name}: {verb}, {len(angles)} step(s)", pushing=(kind == "push"),
     )
+
+
+def _part_panel(vertices, hull, ref, ids: Ids, pad: float, p1: float) -> dict:
+    """Panel 1: the part and its hull, orientation 0, in a p1 x p1 square."""
+    size = float(max(np.ptp(vertices[:, 0]), np.ptp(vertices[:, 1]))) or 1.0
+    scale1 = 0.8 * p1 / size
+    cx1, cy1 = pad + p1 / 2, pad + 24 + p1 / 2
+    mid = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
+
+    def place1(pts):
+        return [(cx1 + (x - mid[0]) * scale1, cy1 - (y - mid[1]) * scale1) for x, y in pts]
+
+    return {
+        "x": pad, "y": pad + 24, "w": p1, "h": p1,
+        "part": _pts(place1(vertices)), "hull": _pts(place1(hull)),
+        "center": place1([ref])[0], "marker": place1([vertices[0]])[0],
+        "part_id": ids("part"), "hull_id": ids("convex-hull"),
+    }
+
+
+def _function_panel(cv: Curves, kind: str, ids: Ids, px0: float, pw: float, y: float):
+    """Panel 2: the diameter / radius function."""
+    fn = "radius" if kind == "push" else "diameter"
+    deg = np.degrees(cv.alpha)
+    vlo, vhi = float(cv.value.min()), float(cv.value.max())
+    spread = vhi - vlo or 1.0
+    f_plot = _Plot(px0, y, pw, 170, 0.0, 360.0, vlo - 0.08 * spread, vhi + 0.08 * spread)
+    f_line = " ".join(f"{num(f_plot.px(a))},{num(f_plot.py(v))}" for a, v in zip(deg, cv.value, strict=True))
+    maxima_deg = sorted(float(math.degrees(m)) % 360.0 for m in cv.maxima)
+    minima_deg = sorted(float(math.degrees(m)) % 360.0 for m in cv.minima)
+    basins = _basins(maxima_deg, minima_deg, f_plot, ids)
+    f_value = _evaluator(cv)
+    minima = [{"id": ids(f"minimum-{num(d)}"), "deg": num(d), "x": f_plot.px(d),
+               "y": f_plot.py(f_value(math.radians(d)))} for d in minima_deg]
+    maxima = [{"id": ids(f"maximum-{num(d)}"), "deg": num(d), "x": f_plot.px(d),
+               "y": f_plot.py(f_value(math.radians(d)))} for d in maxima_deg]
+    return f_plot, {
+        "plot": f_plot.rect(), "line": f_line, "basins": basins, "minima": minima,
+        "maxima": maxima, "xticks": _xticks(f_plot),
+        "yticks": [{"y": f_plot.py(t), "label": num(t)} for t in _nice_ticks(vlo, vhi)],
+        "title": f"{fn} function {'R' if kind == 'push' else 'D'}(\u03b1)", "id": ids(f"{fn}-function")}
+
+
+def _step_panel(cv: Curves, verb: str, ids: Ids, px0: float, pw: float, y: float):
+    """Panel 3: the squeeze / push function (step plot) with the diagonal s = alpha."""
+    s_lo = min(0.0, float(np.degrees(cv.steps.min())))
+    s_hi = max(360.0, float(np.degrees(cv.steps.max())))
+    s_plot = _Plot(px0, y, pw, 170, 0.0, 360.0, s_lo, s_hi)
+    s_line, s_risers = _step_line(cv, s_plot)
+    return s_plot, {
+        "plot": s_plot.rect(), "line": s_line, "risers": s_risers, "xticks": _xticks(s_plot),
+        "yticks": [{"y": s_plot.py(t), "label": num(t)} for t in _nice_ticks(s_lo, s_hi)],
+        "diagonal": (s_plot.px(max(0, s_lo)), s_plot.py(max(0, s_lo)),
+                     s_plot.px(min(360, s_hi)), s_plot.py(min(360, s_hi))),
+        "title": f"{verb} function s(\u03b1)", "id": ids(f"{verb}-function")}
+
+
+def _plan_rows(vertices, hull, ref, kind: str, angles, poses, ids: Ids, grid) -> list[dict]:
+    """Panel 4: one row per step (row 0: the initial poses), one cell per initial orientation;
+    ``grid`` = (left edge of the first cell, top, cell size)."""
+    left, top, cell = grid
+    diam = float(np.max(np.hypot(*(hull[:, None, :] - hull[None, :, :]).transpose(2, 0, 1))))
+    scale4 = 0.56 * cell / max(diam, 1e-12)
+    hull_c = hull - ref
+    verts_c = vertices - ref
+    rows = []
+    for r in range(len(angles) + 1):
+        y = top + r * cell
+        u = angles[r - 1] if r else None
+        cells = [_pose_cell(verts_c, hull_c, poses[c][r], u, kind, ids, (r, c),
+                            (left + (c + 0.5) * cell, y, cell), diam, scale4)
+                 for c in range(len(poses))]
+        rows.append({"r": r, "cells": cells, "id": ids(f"step-{r}") if r else ids("initial-poses"), "y": y, "angle_deg": num(math.degrees(u) % 360.0) if u is not None else None,
+                     "colour": step_colour(r - 1) if r else "#555555"})
+    return rows
+
+
+def _pose_cell(verts_c, hull_c, x: float, u, kind: str, ids: Ids, rc, box, diam: float,
+               scale4: float) -> dict:
+    """One pose of the plan panel: the part at orientation x, and the jaws (fence) of the
+    squeeze (push) at angle u that follows; ``box`` = (centre x, top, size)."""
+    r, c = rc
+    cx, y, cell = box
+    cy = y + cell / 2
+    pv, ph = _posed(verts_c, x), _posed(hull_c, x)
+    # centre the cell on the middle of the part's extent along and across the jaws
+    e = (math.cos(u), math.sin(u)) if u is not None else (1.0, 0.0)
+    f = (-e[1], e[0])
+    pe, pf = ph @ np.array(e), ph @ np.array(f)
+    off = np.array(e) * (pe.max() + pe.min()) / 2 + np.array(f) * (pf.max() + pf.min()) / 2
+    pv, ph = pv - off, ph - off
+    pe, pf = pe - (pe.max() + pe.min()) / 2, pf - (pf.max() + pf.min()) / 2
+
+    def place(pts):
+        return [(cx + px * scale4, cy - py * scale4) for px, py in pts]
+
+    jaws = []
+    if u is not None:
+        half = 0.6 * diam
+        sides = (pe.max(),) if kind == "push" else (pe.min(), pe.max())
+        for k, p in enumerate(sides):
+            a = np.array(e) * p + np.array(f) * half
+            b = np.array(e) * p - np.array(f) * half
+            jaws.append({"id": ids(f"jaw-{r}-{c + 1}-{k + 1}"), "a": place([a])[0], "b": place([b])[0]})
+    return {
+        "id": ids(f"pose-{r}-{c + 1}"), "col": c + 1, "x_deg": num(math.degrees(x) % 360.0),
+        "part": _pts(place(pv)), "hull": _pts(place(ph)),
+        "marker": place([pv[0]])[0], "jaws": jaws, "cx": cx, "cy": cy,
+        "frame": (cx - cell / 2, y, cell, cell),
+    }
 
 
 def _pts(coords) -> str:
