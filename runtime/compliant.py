@@ -140,7 +140,7 @@ def ray_cast(world: World, position, v_angle: float) -> tuple[float, int, float]
         s = (ap[:, 0] * g.D[:, 1] - ap[:, 1] * g.D[:, 0]) / denom
         t = (ap[:, 0] * v[1] - ap[:, 1] * v[0]) / denom
     t_tol = g.eps / np.maximum(g.L, 1e-300)
-    ok = approaching & (np.abs(denom) > 1e-15) & (s > g.eps) & (t >= -t_tol) & (t <= 1 + t_tol)
+    ok = approaching & (np.abs(denom) > 1e-15 * g.L) & (s > g.eps) & (t >= -t_tol) & (t <= 1 + t_tol)
     if not ok.any():
         return math.inf, -1, 0.0
     s = np.where(ok, s, np.inf)
@@ -499,7 +499,7 @@ def simulate(
             touched[i] = True
         while not (touched is not None and touched[i]) and t < max_time:
             v, hold = nat.choose(world, p, contact)
-            hold = min(max(hold, 1e-9 * max(world.size, 1.0)), max_time - t)
+            hold = min(max(hold, world.tolerance), max_time - t)
             pts, contact, is_stuck = _advance(world, p, contact, v, hold, nature == "adversarial")
             if stop_buf is not None:
                 hit = _first_touch(pts, stop_buf)

@@ -71,6 +71,10 @@ class Program:
     goal: BaseGeometry | None = None  # reach: task goal
     part: tuple[tuple[float, float], ...] | None = None  # squeeze/push: part polygon vertices
     period: float | None = None  # squeeze: symmetry period T (radians)
+    center: tuple[float, float] | None = None  # push: the part's centre of mass (None: centroid)
+    #: squeeze/push: the angle error (radians) every action may have, which the plan's margin
+    #: covers: the task's `gripper error`, or the margin floor when it states none
+    gripper_error: float = 0.0
     final_orientations: tuple[float, ...] = ()
     verification: dict = field(default_factory=dict)
 
@@ -91,6 +95,9 @@ class Program:
             "part": [[float(x), float(y)] for x, y in self.part] if self.part is not None else None,
             "period_deg": math.degrees(self.period) if self.period is not None else None,
             "period_rad": self.period,
+            "center": [float(c) for c in self.center] if self.center is not None else None,
+            "gripper_error_deg": math.degrees(self.gripper_error),
+            "gripper_error_rad": self.gripper_error,
             "final_orientations_deg": [math.degrees(a) for a in self.final_orientations],
             "final_orientations_rad": [float(a) for a in self.final_orientations],
             "verification": dict(self.verification),
@@ -111,6 +118,8 @@ class Program:
             goal=_geom(d.get("goal")),
             part=tuple((float(x), float(y)) for x, y in d["part"]) if d.get("part") is not None else None,
             period=_angle(d, "period"),
+            center=tuple(float(c) for c in d["center"]) if d.get("center") is not None else None,
+            gripper_error=_angle(d, "gripper_error") or 0.0,
             final_orientations=tuple(finals),
             verification=dict(d.get("verification") or {}),
         )
@@ -183,6 +192,7 @@ def _world_to_literal(w: World) -> dict:
         "control_error_deg": math.degrees(w.control_error),
         "control_error_rad": float(w.control_error),
         "sensing_error": float(w.sensing_error),
+        "origin": [float(w.origin[0]), float(w.origin[1])],
     }
 
 
@@ -193,6 +203,7 @@ def _world_from_literal(d: dict) -> World:
         friction_coefficient=float(d.get("friction_coefficient", 0.0)),
         control_error=_angle(d, "control_error") or 0.0,
         sensing_error=float(d.get("sensing_error", 0.0)),
+        origin=tuple(float(c) for c in d.get("origin", (0.0, 0.0))),
     )
 
 

@@ -2,8 +2,10 @@
 
 Reach programs: keeps a true position (uniform in the start region unless `start` is given)
 and moves it exactly with `compliant` under a nature choosing the actual direction in the
-control cone; readings carry sensing noise of norm <= epsilon. Squeeze (push) programs: keeps a
-true part orientation (uniform at random unless given) and applies the squeeze physics at the
+control cone; readings carry sensing noise of norm <= epsilon. The true `position` (and a
+given `start`) are in the world's local frame; readings are in world coordinates (local +
+`world.origin`), as a real robot's would be. Squeeze (push) programs: keeps a true part
+orientation (uniform at random unless given) and applies the squeeze physics at the
 commanded angle plus an angle error of at most `gripper_error` chosen by the nature.
 
 Natures (seeded, reproducible):
@@ -22,6 +24,7 @@ executed exactly; ties go to the extreme opposite to the previous error.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -118,11 +121,11 @@ class Simulator:
         moved = False
         left = float(duration)
         events = 0
-        while left > 1e-15:
+        while left > 1e-12 * duration:
             events += 1
             if self._hold_left <= 0.0 or self.nature == "adversarial":
                 self._v, self._hold_left = nat.choose(w, self.position, self.contact)
-                self._hold_left = max(self._hold_left, 1e-9 * max(w.size, 1.0))
+                self._hold_left = max(self._hold_left, w.tolerance)
             seg = min(self._hold_left, left)
             pts, self.contact, stuck = _advance(w, self.position, self.contact, self._v, seg,
                                                 self.nature == "adversarial")
@@ -142,7 +145,7 @@ class Simulator:
             if events > 100000:
                 break
         self.history.append((self.time, *self.position))
-        return Reading(self._sense(), moved)
+        return Reading(w.to_world_xy(self._sense()), moved)  # readings in world coordinates
 
     def _sense(self) -> tuple[float, float]:
         eps = self.world.sensing_error
@@ -154,7 +157,7 @@ class Simulator:
             dx, dy = q.x - x, q.y - y
             d = math.hypot(dx, dy)
             r = eps * (1 - 1e-9)
-            if d > 1e-12:
+            if d > 0.0:
                 return (x + r * dx / d, y + r * dy / d) if d > r else (q.x, q.y)
         r = eps * math.sqrt(float(self.rng.random()))
         a = float(self.rng.uniform(0, 2 * math.pi))
@@ -172,8 +175,15 @@ class Simulator:
             raise RuntimeError("this simulator has no part to manipulate")
         error = self._action_error(name, angle)
         self.action_errors.append(error)
-        physics = getattr(squeeze_physics, name)
-        self.orientation = float(physics(list(self.program.part), self.orientation, angle + error))
+        many = self._physics(name)
+        self.orientation = float(many(list(self.program.part), np.array([self.orientation]),
+                                      angle + error)[0])
+
+    def _physics(self, name: str):
+        """The vectorised physics of an action: squeeze, or push about the part's centre."""
+        if name in ("simulate_push", "simulate_push_many"):
+            return functools.partial(squeeze_physics.simulate_push_many, center=self.program.center)
+        return squeeze_physics.simulate_squeeze_many
 
     def _action_error(self, name: str, angle: float) -> float:
         e = self.gripper_error
@@ -195,14 +205,13 @@ class Simulator:
         rest = list(prog.steps[done + 1:])
         previous = self.action_errors[-1] if self.action_errors else -e
         candidates = np.linspace(-e, e, 9)
-        after = getattr(squeeze_physics, name + "_many")(
+        after = self._physics(name)(
             list(prog.part), np.full(len(candidates), self.orientation), angle + candidates)
         gain = np.zeros(len(candidates))
         for first_sign in (0.0, 1.0, -1.0):  # rest exact, or alternating extremes
             finals = after
             for j, step in enumerate(rest):
-                many = squeeze_physics.simulate_push_many if isinstance(step, Push) \
-                    else squeeze_physics.simulate_squeeze_many
+                many = self._physics("simulate_push" if isinstance(step, Push) else "simulate_squeeze")
                 finals = many(list(prog.part), finals, step.angle + first_sign * e * (-1) ** j)
             if prog.final_orientations:
                 dev = squeeze_physics.orientation_deviations(finals, prog.final_orientations,
