@@ -388,3 +388,29 @@ def test_gripper_error_buys_a_longer_plan():
     assert len(robust.steps) == 3
     assert robust.margin_rad >= 1.2 * short.margin_rad
     assert robust.verification["perturbed_simulation"]["passed"] == 10000
+
+
+ORIENT_MODULES = ["compiler/solvers/squeeze.py", "compiler/solvers/push.py",
+                  "compiler/solvers/orient_search.py", "compiler/solvers/support_function.py",
+                  "compiler/solvers/part_model.py", "compiler/solvers/part_tolerance.py",
+                  "compiler/verify/squeeze.py", "compiler/render/orient.py"]
+
+
+@pytest.mark.parametrize("path", ORIENT_MODULES)
+def test_orient_modules_share_only_public_names(path):
+    """Squeezing and pushing share part_model, support_function and orient_search through
+    public names: no module imports another's private name or reads its private attributes."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    tree = ast.parse((root / path).read_text(), path)
+    private = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module != "__future__":
+            private += [a.name for a in node.names if a.name.startswith("_")]
+        elif (isinstance(node, ast.Attribute) and node.attr.startswith("_")
+              and not node.attr.startswith("__")
+              and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))):
+            private.append(f"{ast.unparse(node.value)}.{node.attr}")
+    assert private == []
