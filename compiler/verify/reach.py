@@ -36,6 +36,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime import compliant
+from mplan.runtime.compliant import NATURES
 from mplan.runtime.mechanics import relative_angle
 from mplan.runtime.program import Program
 from mplan.runtime.scripting import run_program
@@ -47,7 +48,6 @@ from ..solvers.preimage import ReachPlan, sense_trigger
 
 __all__ = ["VerificationFailed", "verify_reach_plan", "verify_execution", "sample_points"]
 
-NATURES = ("random", "extremes", "adversarial")
 #: Interpreter runs of the compiled program per nature at compile time (few: each run is a
 #: whole execution, ~0.1 s for the chamfered hole).
 EXECUTION_RUNS_PER_NATURE = 3
