@@ -44,7 +44,9 @@ def main() -> int:
         (out / f"{stem}.lint.json").write_text(mplan("lint", rel, "--format", "json"))
         (out / f"{stem}.compile.json").write_text(mplan("compile", rel, "--emit", "json"))
         build = out / f"{stem}.build"
-        (out / f"{stem}.compile.txt").write_text(mplan("compile", rel, "-o", str(build)))
+        # the output folder's own name is not part of the behaviour: written as <OUT>
+        (out / f"{stem}.compile.txt").write_text(
+            mplan("compile", rel, "-o", str(build)).replace(str(out), "<OUT>"))
         (out / f"{stem}.run.txt").write_text(mplan("run", rel, "--runs", "5", "--nature",
                                                    "adversarial"))
         for task in reach_tasks(rel):
