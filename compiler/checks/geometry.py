@@ -12,6 +12,7 @@ from mplan.runtime.world import (
     MAX_RELATIVE_TOLERANCE,
     MIN_SCENE_SIZE,
     RELATIVE_TOLERANCE,  # tolerance for geometric tests, relative to the size of the thing tested
+    World,
     coordinate_magnitude,
 )
 
@@ -183,7 +184,10 @@ def precision_problem(scene) -> tuple[str, str] | None:
     """(why, hint) when a scene's size is below what doubles resolve, else None: its tolerance
     (RESOLUTION_ULPS float steps of its coordinates) must stay within MAX_RELATIVE_TOLERANCE of
     its size, and the size must be at least MIN_SCENE_SIZE."""
-    world = scene_world(scene)
+    # the bounds alone decide size and precision (obstacles lie inside them, and may be broken)
+    (x0, y0), _, (x1, y1), _ = scene.bounds.corners
+    world = World(bounds=(x0, y0, x1, y1), obstacles=(), friction_coefficient=0.0,
+                  control_error=0.0, sensing_error=0.0)
     size, magnitude = world.size, coordinate_magnitude(world.bounds)
     if size < MIN_SCENE_SIZE:
         return (f"its size {size:.3g} is below {MIN_SCENE_SIZE:g}, the smallest scene the "
