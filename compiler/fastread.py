@@ -39,7 +39,7 @@ from .model import (
 
 #: A token with the white space before it (Lark's WS; COMMENT is a token, dropped below).
 _FAST_TOKEN = re.compile(
-    r"([ \t\f\r\n]*)(#[^\n]*|[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
+    r"([ \t\f\r\n]*+)(#[^\n]*|[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
     r"|[A-Za-z_][A-Za-z0-9_]*|[(){},])")
 #: The whole file as a sequence of tokens, white space and comments.
 _FAST_FILE = re.compile(  # atomic and possessive: a lexer never re-splits a token (and a
@@ -76,7 +76,10 @@ class _FastReader:
         # The file is a sequence of tokens, so finding them one after another reads it all.
         texts, lines, cols = [], [], []
         line, line_start, pos = 1, 0, 0
-        for ws, tok in _FAST_TOKEN.findall(text):
+        # Up to the last token only: at a white-space run that no token follows, `findall`
+        # would try every position of the run, each scanning to its end (quadratic).
+        last = len(text.rstrip(" \t\f\r\n"))
+        for ws, tok in _FAST_TOKEN.findall(text, 0, last):
             if ws:
                 if "\n" in ws:
                     line += ws.count("\n")

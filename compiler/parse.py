@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import re
+from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 
@@ -134,6 +135,9 @@ def _diagnose(err: UnexpectedInput, path: str, text: str, block: str | None) -> 
         span = Span(path, tok.line, tok.column, tok.end_line or tok.line,
                     tok.end_column or tok.column + len(tok.value))
     message = f"unexpected {_describe(tok)}: expected {expected_in_words(expected)}"
+    unit_hint = _length_unit_hint(tok, text)
+    if unit_hint:
+        return Diagnostic("E100", message, span, hint=unit_hint)
     keywords = [k for k in (_keyword(e) for e in expected) if k]
     if tok.type == "NAME" and keywords:
         close = difflib.get_close_matches(tok.value, keywords, n=1, cutoff=0.6)
@@ -144,6 +148,26 @@ def _diagnose(err: UnexpectedInput, path: str, text: str, block: str | None) -> 
     if tok.type == "$END" and "RBRACE" in expected:
         hint = "is a closing '}' missing?"
     return Diagnostic("E100", message, span, hint=hint)
+
+
+#: Words a user may write after a length; a length's unit is the file's `units`.
+LENGTH_UNIT_WORDS = frozenset({"mm", "cm", "m", "km", "um", "nm", "in", "inch", "inches",
+                               "ft", "feet", "yd", "mil"})
+_NUMBER_BEFORE = re.compile(r"([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)[ \t]*$")
+
+
+def _length_unit_hint(tok: Token, text: str) -> str | None:
+    """A hint for `0.5 mm`: lengths are plain numbers in the file's units."""
+    if tok.type != "NAME" or tok.value.lower() not in LENGTH_UNIT_WORDS:
+        return None
+    m = _NUMBER_BEFORE.search(text, max(0, tok.start_pos - 60), tok.start_pos)
+    point = m is None and text[:tok.start_pos].rstrip(" \t").endswith(")")
+    if m is None and not point:
+        return None
+    fix = "write the point's numbers alone" if point else \
+        f"write `{m.group(1)}`, not `{m.group(1)} {tok.value}`"
+    return (f"a length takes its unit from the file's `units` declaration (e.g. `units "
+            f"{tok.value}` at the top): {fix}")
 
 
 def _accepted(err: UnexpectedInput, fallback) -> set[str]:
@@ -273,43 +297,136 @@ def _blank_prefix(text: str, end: int) -> str:
     return re.sub(r"[^\n]+", lambda m: " " * len(m.group()), text[:end]) + text[end:]
 
 
+@dataclass(frozen=True)
+class _Open:
+    """The declaration the parser was reading when it failed (from its value stack)."""
+
+    start: int  # offset of its keyword
+    kind: str  # 'scene', 'task', 'part' or 'units'
+    name: str | None
+    body: int | None  # offset just after its '{', None while still in the head
+
+
+def _open_declaration(err: UnexpectedInput) -> _Open | None | bool:
+    """The unfinished declaration at the error; None between declarations (the last one is
+    complete); False when the parser's state is not available."""
+    ip = getattr(err, "interactive_parser", None)
+    if ip is None:
+        return False
+    tokens = list(ip.parser_state.value_stack)
+    first = next((i for i, v in enumerate(tokens) if isinstance(v, Token)), None)
+    if first is None:
+        return None  # only whole declarations so far
+    tokens = tokens[first:]
+    head = tokens[0]
+    if head.type == "UNITS" and len(tokens) == 2 or (
+            isinstance(tokens[-1], Token) and tokens[-1].type == "RBRACE"):
+        return None  # `units NAME` or `kind name { ... }`: complete
+    name = next((t.value for t in tokens[1:2] if isinstance(t, Token) and t.type == "NAME"), None)
+    lbrace = next((t for t in tokens[1:4] if isinstance(t, Token) and t.type == "LBRACE"), None)
+    return _Open(head.start_pos, head.type.lower(), name,
+                 lbrace.end_pos if lbrace is not None else None)
+
+
+def _next_start(starts: list[int], pos: int, default: int) -> int:
+    return next((s for s in starts if s > pos), default)
+
+
+def _statement_range(text: str, pos: int, err: UnexpectedInput, body: int, end: int
+                     ) -> tuple[int, int] | None:
+    """The broken statement to blank, kept inside the declaration's body (after its '{',
+    before its closing '}'); None when nothing of the body can be kept apart."""
+    a, b = _line_range(text, _statement_offset(text, pos, err))
+    close = text.rfind("}", pos, end)
+    a, b = max(a, body), min(b, close) if close >= 0 else b
+    return (a, b) if a < b else None
+
+
+def _not_closed(text: str, path: str, decl: _Open, at: int) -> Diagnostic:
+    line = text.count("\n", 0, at) + 1
+    column = at - (text.rfind("\n", 0, at) + 1) + 1
+    what = f"{decl.kind} '{decl.name}'" if decl.name else f"this {decl.kind}"
+    return Diagnostic("E100", f"{what} is not closed before the next declaration",
+                      _span_at(path, line, column), hint="is a closing '}' missing?")
+
+
 def recover(text: str, path: str) -> tuple[str, list[Diagnostic], frozenset[str]]:
     """The syntax diagnostics of a file that does not parse, the file with every declaration
     that held an error blanked out (positions kept), and the names of those declarations.
 
-    After each error the parse resumes at the declaration before the broken one (everything
-    earlier parsed, so it is blanked for the parser), which keeps recovery linear in the
-    size of the file rather than a full parse per error."""
+    A syntax error drops only its own declaration: an error between declarations (a stray
+    '}', a misspelled `tsak`) drops the text from the error to the next declaration. After an
+    error in a statement the statement is blanked and the parse resumes at that statement
+    (with the declaration's head kept, and everything else before it blanked), so recovery
+    reads each part of the file about once: linear in the size of the file."""
     diagnostics: list[Diagnostic] = []
     broken: set[str] = set()
     dropped: list[tuple[int, int]] = []
     current = text
-    resume = 0  # everything before this offset of `current` is known to parse
+    head: tuple[int, int] | None = None  # a declaration head kept for the parser
+    resume = 0  # the parser starts (after `head`) at this offset of `current`
     for _ in range(MAX_SYNTAX_ERRORS):
         try:
-            parser().parse(_blank_prefix(current, resume) if resume else current)
+            parser().parse(_resume_view(current, head, resume))
             break
         except UnexpectedInput as err:
-            pos = _error_offset(err, current)
-            starts = _declaration_starts(current, resume, stop_after=pos)
-            decl_start, decl_end, name = _declaration_bounds(
-                current, max(0, min(pos, len(current) - 1)), starts)
-            diagnostics.append(_diagnose(err, path, current, _block_kind(current, decl_start)))
-            if name:
-                broken.add(name)
-            dropped.append((decl_start, decl_end))
-            tok = getattr(err, "token", None)
-            if pos >= len(current) or isinstance(err, UnexpectedEOF) or (
-                    tok is not None and tok.type == "$END"):
-                break
-            a, b = _line_range(current, _statement_offset(current, pos, err))
-            nxt = _blank(current, a, b)
-            if nxt == current:
-                break
-            current = nxt
-            earlier = [st for st in starts if st < decl_start]
-            resume = max(resume, earlier[-1] if earlier else 0)
+            step = _recover_step(err, path, current, head[0] if head else resume)
+        diag, region, name, statement, head, resume = step
+        diagnostics.append(diag)
+        if name:
+            broken.add(name)
+        if region is not None:
+            dropped.append(region)
+        if statement is not None:
+            current = _blank(current, *statement)
+        if resume is None:
+            break
+    else:
+        line = current.count("\n", 0, resume) + 1
+        diagnostics.append(Diagnostic(
+            "E100", f"more than {MAX_SYNTAX_ERRORS} syntax errors: the rest of the file is not read",
+            _span_at(path, line, 1), hint="fix the errors above first"))
+        dropped.append((head[0] if head else resume, len(text)))
     cleaned = text
     for a, b in dropped:
         cleaned = _blank(cleaned, a, b)
     return cleaned, diagnostics, frozenset(broken)
+
+
+def _resume_view(text: str, head: tuple[int, int] | None, resume: int) -> str:
+    """The text the parser reads next: `text` from `resume` on, plus the kept head."""
+    if head is None:
+        return _blank_prefix(text, resume) if resume else text
+    a, b = head
+    blank_head = _blank_prefix(text[:b], a)
+    return blank_head + _blank_prefix(text[b:], resume - b)
+
+
+def _recover_step(err: UnexpectedInput, path: str, text: str, scan_from: int):
+    """One syntax error: (diagnostic, dropped region or None, broken name or None, statement
+    to blank or None, head to keep, offset to resume at or None to stop)."""
+    pos = _error_offset(err, text)
+    at_end = pos >= len(text) or isinstance(err, UnexpectedEOF) or (
+        getattr(err, "token", None) is not None and err.token.type == "$END")
+    decl = _open_declaration(err)
+    starts = _declaration_starts(text, scan_from, stop_after=pos)
+    if decl is False:  # no parser state: drop the declaration around the error, go on after it
+        start, end, name = _declaration_bounds(text, max(0, min(pos, len(text) - 1)), starts)
+        diag = _diagnose(err, path, text, _block_kind(text, start))
+        return diag, (start, end), name, None, None, None if at_end or end <= pos else end
+    if decl is None:  # between declarations: drop from the error to the next declaration
+        end = _next_start(starts, pos, len(text))
+        diag = _diagnose(err, path, text, None)
+        return diag, (pos, end), None, None, None, None if at_end else end
+    end = _next_start(starts, decl.start, len(text))
+    if end <= pos:  # a declaration head began inside this one: it lacks its '}'
+        return _not_closed(text, path, decl, end), (decl.start, end), decl.name, None, None, end
+    end = _next_start(starts, pos, len(text))
+    diag = _diagnose(err, path, text, decl.kind if decl.kind != "units" else None)
+    region = (decl.start, end)
+    if at_end:
+        return diag, region, decl.name, None, None, None
+    statement = None if decl.body is None else _statement_range(text, pos, err, decl.body, end)
+    if statement is None:  # the head itself is broken: go on with the next declaration
+        return diag, region, decl.name, None, None, end
+    return diag, region, decl.name, statement, (decl.start, decl.body), statement[1]

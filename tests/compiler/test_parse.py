@@ -6,6 +6,8 @@ import pathlib
 import re
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mplan.compiler.build import build
 from mplan.compiler.fastread import fast_build
@@ -223,3 +225,107 @@ def test_recovery_in_a_large_file_reports_every_error_at_its_place():
     got = codes(bad)
     assert [c for c in got if c[0] == "E101"] == expected
     assert [c for c in got if c[0].startswith("E") and c[0] != "E101"] == []
+
+
+# ---- a syntax error drops only its own declaration ------------------------------------------
+
+def summary(text: str):
+    return [(d.code, d.span.line, d.message) for d in lint_text(text, "t.plan").diagnostics]
+
+
+def test_misspelled_declaration_keyword_keeps_the_declaration_before_it():
+    text = ("part p { polygon (0,0) (4,0) (4,1) (0,3) }\ntask a {squeeze q}\n"
+            "task b {squeeze r}\ntsak c { squeeze p }\n")
+    assert summary(text) == [("W601", 1, "part 'p' is not used by any task"),
+                             ("E202", 2, "unknown part 'q'"), ("E202", 3, "unknown part 'r'"),
+                             ("E101", 4, "unknown keyword 'tsak'")]
+
+
+TASK_WITH_ERRORS = ("task b {\n  scene nowhere\n  start point (1,1)\n  goal edge (0,0) (1,0)\n"
+                    "  terminate sometimes\n}\n")
+
+
+@pytest.mark.parametrize("after,syntax", [
+    ("tsak u { squeeze p }\n", ("E101", 7, "unknown keyword 'tsak'")),
+    ("}\n", ("E100", 7, "unexpected '}': expected 'part', 'scene', 'task', 'units' or the end "
+                        "of the file")),
+])
+def test_check_errors_of_a_declaration_survive_a_broken_one_after_it(after, syntax):
+    assert summary(TASK_WITH_ERRORS + after) == [
+        ("E201", 2, "unknown scene 'nowhere'"), ("E206", 5, "unknown termination 'sometimes'"),
+        syntax]
+
+
+def test_a_declaration_without_its_closing_brace_does_not_swallow_the_next():
+    text = "task a { squeeze p\nscene s {\n  bounds (0,0) (1,1) }\ntask b { squeeze r }\n"
+    assert summary(text) == [("E100", 2, "task 'a' is not closed before the next declaration"),
+                             ("W600", 2, "scene 's' is not used by any task"),
+                             ("E202", 4, "unknown part 'r'")]
+    assert lint_text(text, "t").diagnostics[0].hint == "is a closing '}' missing?"
+
+
+def test_a_broken_statement_before_the_closing_brace_keeps_the_brace():
+    text = "part p {\n  polygon (0,0) (1 1) }\ntask b { squeeze r }\n"
+    assert summary(text) == [("E100", 2, "unexpected number 1: expected ','"),
+                             ("E202", 3, "unknown part 'r'")]
+
+
+#: Well-formed declarations, each with its check diagnostics (or none); {i} keeps names unique.
+CHECKED_DECLARATIONS = [
+    "part p{i} {{ polygon (0,0) (4,0) (4,1) (0,3) }}",
+    "task o{i} {{ squeeze nope{i} }}",
+    "task r{i} {{\n  scene nowhere{i}\n  start point (1,1)\n  goal edge (0,0) (1,0)\n"
+    "  terminate sometimes\n}}",
+    "scene s{i} {{\n  bounds (0,0) (10,10)\n  friction -0.1\n}}",
+    "part q{i} {{\n  polygon (0,0) (1,1) (2,2)\n}}",
+    "task g{i} {{ squeeze p{i} gripper error 100 deg }}",
+    "scene e{i} {{ obstacle o box (0,0) (1,1) }}",
+]
+#: Declarations with exactly one syntax error each (and nothing that would check).
+BROKEN_DECLARATIONS = [
+    "tsak zb {{ squeeze p0 }}", "}}", "scene zb {{ bounds (0,0) (10 10) }}",
+    "task zb {{ frction 1 }}", "part zb {{\n  polygon (0,0) (\n}}", "@",
+    "scene zb {{ sensing error 0.5 mm }}", "task zb squeeze zz }}", "task zb {{ squeeze zz",
+    "part zb {{ polygon (0,0) (1,0) (0,1) center (1 1) }}", "units mm cm", "task {{ }}",
+    "scene zb {{\n  bounds (0, 0) (10, 10)\n  friction angle\n}}",
+]
+
+
+def _checked(text):
+    return sorted((d.code, d.message, d.hint) for d in lint_text(text, "t.plan").diagnostics)
+
+
+@settings(max_examples=120, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(CHECKED_DECLARATIONS), st.booleans()),
+                min_size=1, max_size=6),
+       st.sampled_from(BROKEN_DECLARATIONS), st.data())
+def test_one_broken_declaration_adds_its_error_and_hides_nothing(decls, broken, data):
+    """A valid file with check errors, plus one broken declaration anywhere, reports the same
+    check diagnostics plus one syntax error, inside the inserted lines."""
+    blocks = [d.format(i=i) for i, (d, _) in enumerate(decls)]
+    blocks += [f"task use{i} {{ squeeze p{i} }}" for i, (d, used) in enumerate(decls)
+               if used and d.startswith("part p")]
+    at = data.draw(st.integers(0, len(blocks)))
+    before = "\n".join(blocks[:at])
+    good = "\n".join(blocks) + "\n"
+    bad = "\n".join(blocks[:at] + [broken.format()] + blocks[at:]) + "\n"
+    expected = _checked(good)
+    got = lint_text(bad, "t.plan").diagnostics
+    syntax = [d for d in got if d.code in ("E100", "E101", "E102")]
+    assert len(syntax) == 1, (bad, got)
+    first = before.count("\n") + 1 + (1 if at else 0)
+    assert first <= syntax[0].span.line <= first + broken.count("\n") + 1, (bad, syntax)
+    assert sorted((d.code, d.message, d.hint) for d in got if d not in syntax) == expected
+
+
+def test_a_length_with_a_unit_says_lengths_take_the_files_units():
+    text = "units mm\nscene s { bounds (0,0) (9,9) sensing error 0.5 mm }"
+    (d,) = lint_text(text, "t").diagnostics
+    assert (d.code, d.span.line, d.span.column) == ("E100", *position(text, "mm }"))
+    assert d.hint == ("a length takes its unit from the file's `units` declaration (e.g. "
+                      "`units mm` at the top): write `0.5`, not `0.5 mm`")
+    (d,) = lint_text("scene s { bounds (0, 0) (10 cm, 10) }", "t").diagnostics
+    assert d.message == "unexpected name 'cm': expected ','" and "`10`, not `10 cm`" in d.hint
+    # a name after a number that is no unit gets no such hint
+    (d,) = lint_text("scene s { bounds (0, 0) (10, 10) friction 0.1 q }", "t").diagnostics
+    assert d.hint is None or "units" not in d.hint
