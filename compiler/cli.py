@@ -56,11 +56,13 @@ def cmd_lint(args) -> int:
         print(render_json(diags))
     elif diags:
         print(render_text(diags, {r.path: r.source for r in results if r.source is not None}))
-    errors = sum(d.is_error for d in diags)
-    warnings = len(diags) - errors
+        print()  # the summary stands apart from the last caret or hint line
+    errors = sum(d.count for d in diags if d.is_error)
+    warnings = sum(d.count for d in diags) - errors
     if args.format == "text":
+        sys.stdout.flush()  # the diagnostics come before the summary, also in `2>&1 | less`
         print(f"{len(files)} file{'s' * (len(files) != 1)} checked: "
-              f"{errors} error{'s' * (errors != 1)}, {warnings} warning{'s' * (warnings != 1)}",
+              f"{errors:,} error{'s' * (errors != 1)}, {warnings:,} warning{'s' * (warnings != 1)}",
               file=sys.stderr)
     if errors or (args.strict and warnings):
         return EXIT_ERRORS

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 
 from .model import Span
@@ -27,7 +27,8 @@ _E, _W = Severity.ERROR, Severity.WARNING
 #: Every diagnostic code mplan can emit. docs/diagnostics.md is generated from this table
 #: (`python -m mplan.compiler.diagnostics > docs/diagnostics.md`), and a test keeps them equal.
 CODES: dict[str, Code] = {c.code: c for c in [
-    Code("E001", _E, "the file cannot be read or is not UTF-8 text", "(bytes that are not UTF-8)"),
+    Code("E001", _E, "the file cannot be read (missing, not a regular file, over the size limit) "
+         "or is not UTF-8 text", "(bytes that are not UTF-8)"),
     Code("E100", _E, "syntax error", "scene s { bounds (0, 0) (10 10) }"),
     Code("E101", _E, "unknown keyword", "scene s { frction 0.1 }"),
     Code("E102", _E, "unexpected character", "scene s { bounds (0, 0) (10, 10) @ }"),
@@ -71,12 +72,18 @@ CODES: dict[str, Code] = {c.code: c for c in [
 ]}
 
 
+#: At most this many diagnostics of one code are kept per file; the last one kept says how
+#: many more there were (`... and 4,211 more`), as compilers do.
+MAX_PER_CODE = 100
+
+
 @dataclass(frozen=True)
 class Diagnostic:
     code: str
     message: str
     span: Span
     hint: str | None = None
+    more: int = 0  # diagnostics of this code in this file left out after this one
 
     @property
     def severity(self) -> Severity:
@@ -85,6 +92,11 @@ class Diagnostic:
     @property
     def is_error(self) -> bool:
         return self.severity is Severity.ERROR
+
+    @property
+    def count(self) -> int:
+        """How many diagnostics this one stands for (itself and those left out after it)."""
+        return 1 + self.more
 
     def sort_key(self):
         return (self.span.file, self.span.line, self.span.column, self.code)
@@ -98,27 +110,90 @@ class Diagnostic:
         }
         if self.hint:
             out["hint"] = self.hint
+        if self.more:
+            out["more"] = self.more
         return out
 
     def render(self, source: str | None = None) -> str:
         """`path:line:col: severity: message [CODE]`, then the source line with carets."""
+        return self._render(None if source is None else source_lines(source))
+
+    def _render(self, text_lines: list[str] | None) -> str:
         s = self.span
-        lines = [f"{s.file}:{s.line}:{s.column}: {self.severity.value}: {self.message} [{self.code}]"]
-        if source is not None:
-            text_lines = [t.rstrip("\r") for t in source.split("\n")]  # lines as Lark counts
-            if 1 <= s.line <= len(text_lines):
-                text = text_lines[s.line - 1].expandtabs(1)
-                end = s.end_column if s.end_line == s.line else len(text) + 1
-                width = max(1, min(end, len(text) + 1) - s.column)
-                lines.append(f"    {text}")
-                lines.append("    " + " " * (s.column - 1) + "^" * width)
+        lines = [escape_controls(
+            f"{s.file}:{s.line}:{s.column}: {self.severity.value}: {self.message} [{self.code}]")]
+        if text_lines is not None and 1 <= s.line <= len(text_lines):
+            raw = text_lines[s.line - 1].expandtabs(1)
+            end = s.end_column if s.end_line == s.line else len(raw) + 1
+            first = min(s.column, len(raw) + 1) - 1
+            last = max(first + 1, min(end, len(raw) + 1) - 1)
+            shown = [_shown(c) for c in raw]
+            lines.append("    " + "".join(shown))
+            indent = sum(len(c) for c in shown[:first])
+            width = max(1, sum(len(c) for c in shown[first:last]))
+            lines.append("    " + " " * indent + "^" * width)
         if self.hint:
-            lines.append(f"    hint: {self.hint}")
+            lines.append(escape_controls(f"    hint: {self.hint}"))
+        if self.more:
+            lines.append(f"    ... and {self.more:,} more [{self.code}] in this file")
         return "\n".join(lines)
 
 
+def _shown(c: str) -> str:
+    """A character as a terminal should see it: control characters (C0, DEL, C1) and the
+    invisible bidirectional controls escaped (`\x1b`, `\u202e`), as ruff and gcc do."""
+    o = ord(c)
+    if o < 0x20 or 0x7F <= o <= 0x9F:
+        return f"\\x{o:02x}"
+    if c in _BIDI_CONTROLS:
+        return f"\\u{o:04x}"
+    return c
+
+
+_BIDI_CONTROLS = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e"
+                           "\u2066\u2067\u2068\u2069")
+
+
+def escape_controls(text: str) -> str:
+    """`text` with every control character escaped except the newline (for paths, messages)."""
+    return "\n".join("".join(_shown(c) for c in line) for line in text.split("\n"))
+
+
+def source_lines(source: str) -> list[str]:
+    """The lines of a file as Lark counts them (at '\n' only), without their '\r'."""
+    return [t.rstrip("\r") for t in source.split("\n")]
+
+
+def cap_per_code(diagnostics, limit: int | None = None) -> list[Diagnostic]:
+    """At most `limit` (default MAX_PER_CODE) diagnostics of each code per file, the first
+    ones in the given order; the last one kept of a code carries the count left out."""
+    limit = MAX_PER_CODE if limit is None else limit
+    kept: list[Diagnostic] = []
+    shown: dict[tuple[str, str], int] = {}
+    total: dict[tuple[str, str], int] = {}
+    last: dict[tuple[str, str], int] = {}
+    for d in diagnostics:
+        key = (d.span.file, d.code)
+        total[key] = total.get(key, 0) + d.count
+        if shown.get(key, 0) < limit:
+            shown[key] = shown.get(key, 0) + 1
+            last[key] = len(kept)
+            kept.append(replace(d, more=0) if d.more else d)
+    for key, i in last.items():
+        if total[key] > shown[key]:
+            kept[i] = replace(kept[i], more=total[key] - shown[key])
+    return kept
+
+
 def render_text(diagnostics, sources: dict[str, str]) -> str:
-    return "\n".join(d.render(sources.get(d.span.file)) for d in diagnostics)
+    lines: dict[str, list[str]] = {}  # each file split once, however many diagnostics it has
+    out = []
+    for d in diagnostics:
+        source = sources.get(d.span.file)
+        if source is not None and d.span.file not in lines:
+            lines[d.span.file] = source_lines(source)
+        out.append(d._render(lines.get(d.span.file)))
+    return "\n".join(out)
 
 
 def render_json(diagnostics) -> str:
@@ -130,6 +205,11 @@ def codes_table() -> str:
     rows = ["# Diagnostic codes", "",
             "Generated from `mplan.compiler.diagnostics.CODES` by "
             "`python -m mplan.compiler.diagnostics > docs/diagnostics.md`.", "",
+            f"At most {MAX_PER_CODE} diagnostics of one code are reported per file (the first "
+            "ones); the last of them says how many more there were "
+            "(`... and 4,211 more [E301] in this file`, and `\"more\": 4211` in JSON), and "
+            "the summary line counts them all. Control characters of the source (ESC, BEL, "
+            "...) are shown escaped (`\\x1b`) in the text output.", "",
             "| code | severity | meaning | example |", "| --- | --- | --- | --- |"]
     for c in CODES.values():
         example = c.example.replace("|", "\\|")

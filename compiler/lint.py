@@ -5,13 +5,14 @@ from __future__ import annotations
 import dataclasses
 import gc
 import os
+import stat
 from dataclasses import dataclass
 
 from lark.exceptions import UnexpectedInput
 
 from .build import build
 from .checks import check
-from .diagnostics import Diagnostic
+from .diagnostics import Diagnostic, cap_per_code
 from .fastread import fast_build
 from .model import PlanFile, Span
 from .parse import parser, recover
@@ -56,17 +57,73 @@ def _lint_text(text: str, path: str) -> LintResult:
             except UnexpectedInput:
                 tree = None
             plan = build(tree, path, broken)
-    diags = list(syntax) + check(plan)
-    return LintResult(path, text, plan, tuple(sorted(diags, key=Diagnostic.sort_key)))
+    diags = sorted(list(syntax) + check(plan), key=Diagnostic.sort_key)
+    return LintResult(path, text, plan, tuple(cap_per_code(diags)))
+
+
+#: The largest source file read, in bytes (documented in docs/language.md); far above any
+#: real file, and it keeps a runaway generator or a device from filling the memory.
+MAX_SOURCE_BYTES = 64 * 1024 * 1024
+
+_KINDS = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
+          (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+          (stat.S_ISSOCK, "a socket"))
+
+
+def _not_regular(mode: int) -> str | None:
+    if stat.S_ISREG(mode):
+        return None
+    kind = next((k for test, k in _KINDS if test(mode)), "a special file")
+    return f"not a regular file ({kind})"
+
+
+def check_source_path(path: str) -> str | None:
+    """Why `path` cannot be read as a source file (no such file, not a regular file, too
+    large), or None when it can. Follows symlinks; opens nothing, so a FIFO never blocks."""
+    try:
+        st = os.stat(path)
+    except OSError as e:
+        return f"cannot read the file: {e.strerror or e}"
+    return _not_regular(st.st_mode) or _too_large(st.st_size)
+
+
+def _too_large(size: int) -> str | None:
+    if size <= MAX_SOURCE_BYTES:
+        return None
+    return (f"the file is {size:,} bytes, over the limit of {MAX_SOURCE_BYTES:,} bytes "
+            f"for a source file")
+
+
+def read_source(path: str) -> bytes | str:
+    """The bytes of a regular file of at most MAX_SOURCE_BYTES, or why not (a message).
+
+    Opened without blocking (a FIFO opens at once), checked to be a regular file on the
+    open descriptor (no race with a rename), and read up to the limit only."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    except OSError as e:
+        return f"cannot read the file: {e.strerror or e}"
+    with os.fdopen(fd, "rb") as f:
+        try:
+            st = os.fstat(fd)
+            problem = _not_regular(st.st_mode) or _too_large(st.st_size)
+            if problem:
+                return problem
+            data = f.read(MAX_SOURCE_BYTES + 1)
+        except OSError as e:
+            return f"cannot read the file: {e.strerror or e}"
+    if len(data) > MAX_SOURCE_BYTES:  # it grew while being read
+        return _too_large(len(data)) or ""
+    return data
 
 
 def lint_file(path: str) -> LintResult:
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as e:
-        return LintResult(path, None, None,
-                          (Diagnostic("E001", f"cannot read the file: {e.strerror or e}", Span.unknown(path)),))
+    data = read_source(path)
+    if isinstance(data, str):
+        return LintResult(path, None, None, (Diagnostic(
+            "E001", data, Span.unknown(path),
+            hint=f"mplan reads regular files of up to {MAX_SOURCE_BYTES:,} bytes"
+            if not data.startswith("cannot read") else None),))
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:

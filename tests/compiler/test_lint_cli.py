@@ -125,3 +125,158 @@ def test_syntax_errors_render_in_words(files, capsys):
     out = capsys.readouterr().out
     assert f"{files / 'syntax.plan'}:1:29: error: unexpected number 10: expected ',' [E100]" in out
     assert "\n    scene s { bounds (0, 0) (10 10) }\n" + " " * 32 + "^^" in out
+
+
+# ---- output layout --------------------------------------------------------------------------
+
+def test_summary_comes_last_on_a_line_of_its_own(files):
+    """With stdout and stderr in one pipe, the summary follows the diagnostics after a blank
+    line (not glued to the last caret line, and not first because stdout was buffered)."""
+    r = subprocess.run([sys.executable, "-m", "mplan.compiler.cli", "lint",
+                        str(files / "bad.plan")], stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT, text=True, timeout=120)
+    assert r.returncode == 1
+    body, summary = r.stdout.rsplit("\n\n", 1)
+    assert summary == "1 file checked: 1 error, 1 warning\n"
+    assert body.splitlines()[-1].strip().startswith(("^", "hint:"))
+    assert "[E301]" in body and "[W600]" in body
+
+
+# ---- terminal escapes in the source are shown escaped ---------------------------------------
+
+def test_control_characters_of_the_source_are_escaped_and_carets_stay_aligned(files, capsys):
+    text = "scene s {\n  bounds (0,0) (10,10)  # \x1b]0;title\x07\x1b[2J\n  friction -0.1  # \x1b[0m\x9b\n}\n"
+    (files / "esc.plan").write_text(text)
+    assert main(["lint", str(files / "esc.plan")]) == 1
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and "\x07" not in out and "\x9b" not in out
+    lines = out.splitlines()
+    i = lines.index(f"{files / 'esc.plan'}:3:12: error: friction coefficient -0.1 is negative [E301]")
+    assert lines[i + 1] == "      friction -0.1  # \\x1b[0m\\x9b"
+    assert lines[i + 2] == "    " + " " * 11 + "^^^^"
+
+
+def test_carets_after_escaped_characters_point_at_the_same_text():
+    from mplan.compiler.lint import lint_text
+
+    text = "scene s { \x1b\x07 bounds (0,0) (1,1)\u202e friction -0.1 }"
+    for d in lint_text(text, "t").diagnostics:
+        source_line, carets = d.render(text).splitlines()[1:3]
+        col = carets.index("^")
+        # what the carets underline in the shown line is the escaped form of the span's text
+        raw = text[d.span.column - 1:d.span.end_column - 1]
+        shown = raw.replace("\x1b", "\\x1b").replace("\x07", "\\x07").replace("\u202e", "\\u202e")
+        assert source_line[col:col + len(carets) - col] == shown, (d, source_line, carets)
+
+
+def test_escapes_in_the_path_are_shown_escaped(tmp_path, capsys):
+    path = tmp_path / "a\x1b[2Jb.plan"
+    path.write_text("scene s { friction -0.1 }\n")
+    main(["lint", str(path)])
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and "a\\x1b[2Jb.plan:1:" in out
+
+
+# ---- many diagnostics of one code are capped per file ---------------------------------------
+
+def test_diagnostics_are_capped_per_code_and_file(files, capsys):
+    from mplan.compiler.diagnostics import MAX_PER_CODE
+
+    n = MAX_PER_CODE + 4211
+    text = "".join(f"scene s{i} {{ bounds (0, 0) (10, 10) friction -0.1 }}\n" for i in range(n))
+    (files / "many.plan").write_text(text)
+    (files / "many2.plan").write_text(text)
+    assert main(["lint", str(files / "many.plan"), str(files / "many2.plan")]) == 1
+    out = capsys.readouterr()
+    assert out.out.count("[E301]") == 2 * (MAX_PER_CODE + 1)  # the last kept names its code
+    assert out.out.count("[W600]") == 2 * (MAX_PER_CODE + 1)
+    assert out.out.count("    ... and 4,211 more [E301] in this file") == 2
+    assert f"2 files checked: {2 * n:,} errors, {2 * n:,} warnings" in out.err
+    # the diagnostics kept are the first ones of the file, in order
+    lines = [ln for ln in out.out.splitlines() if "[E301]" in ln and "more" not in ln]
+    assert lines[MAX_PER_CODE - 1].startswith(f"{files / 'many.plan'}:{MAX_PER_CODE}:")
+    assert main(["lint", "--format", "json", str(files / "many.plan")]) == 1
+    data = json.loads(capsys.readouterr().out)
+    e301 = [d for d in data if d["code"] == "E301"]
+    assert len(e301) == MAX_PER_CODE and e301[-1]["more"] == 4211
+    assert all("more" not in d for d in e301[:-1])
+
+
+def test_cap_keeps_the_first_of_each_code_and_counts_the_rest():
+    from mplan.compiler.diagnostics import Diagnostic, cap_per_code
+    from mplan.compiler.model import Span
+
+    diags = [Diagnostic(code, "m", Span(f, line, 1, line, 2))
+             for f in ("a", "b") for line in range(1, 8) for code in ("E301", "W600")]
+    kept = cap_per_code(diags, limit=3)
+    assert [(d.span.file, d.span.line, d.code, d.more) for d in kept] == [
+        (f, line, code, 4 if line == 3 else 0)
+        for f in ("a", "b") for line in (1, 2, 3) for code in ("E301", "W600")]
+    assert sum(d.count for d in kept) == len(diags)
+    assert cap_per_code(kept, limit=3) == kept  # capping again changes nothing
+
+
+# ---- only regular files, of a bounded size ---------------------------------------------------
+
+def test_a_fifo_is_not_read(tmp_path, capsys):
+    import os
+
+    fifo = tmp_path / "fifo.plan"
+    os.mkfifo(fifo)
+    r = run("lint", str(fifo))  # would block forever on open() or read()
+    assert r.returncode == 1
+    assert f"{fifo}:" in r.stdout and "not a regular file (a named pipe (FIFO))" in r.stdout
+    assert "[E001]" in r.stdout
+    r = run("lint", str(tmp_path))  # a FIFO named *.plan inside a folder too
+    assert r.returncode == 1 and "not a regular file" in r.stdout
+
+
+def test_a_symlink_to_a_device_is_not_read(tmp_path):
+    import os
+
+    link = tmp_path / "zero.plan"
+    os.symlink("/dev/zero", link)
+    r = run("lint", str(link))  # would read until MemoryError
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert "not a regular file (a character device)" in r.stdout
+
+
+def test_check_source_path_names_what_is_wrong(tmp_path, monkeypatch):
+    import os
+
+    from mplan.compiler import lint
+
+    good = tmp_path / "good.plan"
+    good.write_text(GOOD)
+    os.mkfifo(tmp_path / "fifo.plan")
+    assert lint.check_source_path(str(good)) is None
+    assert lint.check_source_path(str(tmp_path)) == "not a regular file (a directory)"
+    assert lint.check_source_path("/dev/zero") == "not a regular file (a character device)"
+    assert lint.check_source_path(str(tmp_path / "fifo.plan")) == \
+        "not a regular file (a named pipe (FIFO))"
+    assert lint.check_source_path(str(tmp_path / "nope.plan")) == \
+        "cannot read the file: No such file or directory"
+    monkeypatch.setattr(lint, "MAX_SOURCE_BYTES", 10)
+    assert lint.check_source_path(str(good)) == (
+        f"the file is {len(GOOD):,} bytes, over the limit of 10 bytes for a source file")
+
+
+def test_files_over_the_size_limit_get_a_clear_diagnostic(tmp_path, monkeypatch):
+    from mplan.compiler import lint
+
+    f = tmp_path / "big.plan"
+    f.write_text(GOOD)
+    monkeypatch.setattr(lint, "MAX_SOURCE_BYTES", len(GOOD) - 1)
+    (d,) = lint.lint_file(str(f)).diagnostics
+    assert d.code == "E001" and d.span.file == str(f)
+    assert d.message == (f"the file is {len(GOOD):,} bytes, over the limit of "
+                         f"{len(GOOD) - 1:,} bytes for a source file")
+    assert d.hint == f"mplan reads regular files of up to {len(GOOD) - 1:,} bytes"
+    monkeypatch.setattr(lint, "MAX_SOURCE_BYTES", len(GOOD))
+    assert lint.lint_file(str(f)).errors == ()
+
+
+def test_default_size_limit_is_64_mb():
+    from mplan.compiler import lint
+
+    assert lint.MAX_SOURCE_BYTES == 64 * 1024 * 1024
