@@ -7,6 +7,7 @@ run reports the syntax errors of every broken declaration and still checks the r
 
 from __future__ import annotations
 
+import bisect
 import difflib
 import re
 from dataclasses import dataclass
@@ -180,8 +181,13 @@ def _accepted(err: UnexpectedInput, fallback) -> set[str]:
     return set(accepted) or set(fallback or ())
 
 
+def _spaces(text: str) -> str:
+    """`text` with every character but the newlines made a space (positions kept)."""
+    return "\n".join(" " * len(line) for line in text.split("\n"))
+
+
 def _blank(text: str, start: int, end: int) -> str:
-    return text[:start] + re.sub(r"[^\n]", " ", text[start:end]) + text[end:]
+    return text[:start] + _spaces(text[start:end]) + text[end:]
 
 
 _DECL_HEAD = re.compile(r"(scene|task|part)\s+[A-Za-z_][A-Za-z0-9_]*\s*\{|units\b")
@@ -190,17 +196,12 @@ _DECL_HEAD = re.compile(r"(scene|task|part)\s+[A-Za-z_][A-Za-z0-9_]*\s*\{|units\
 _DECL_SCAN = re.compile(r"#[^\n]*|[{}]|(?<!\w)(?:scene|task|part|units)(?!\w)")
 
 
-def _declaration_starts(text: str, begin: int = 0, stop_after: int | None = None) -> list[int]:
+def _declaration_starts(text: str) -> list[int]:
     """Offsets where top-level declarations begin: a declaration keyword at brace depth 0,
     or a `kind name {` head at the start of a line (so a missing '}' does not swallow the
-    rest of the file). A regular-expression scan: only braces and keywords cost Python time.
-
-    `begin` must be 0 or a declaration start (depth 0 there); the scan stops at the first
-    start beyond `stop_after`."""
+    rest of the file). A regular-expression scan: only braces and keywords cost Python time."""
     starts, depth = [], 0
-    for m in _DECL_SCAN.finditer(text, begin):
-        if stop_after is not None and starts and starts[-1] > stop_after:
-            break
+    for m in _DECL_SCAN.finditer(text):
         c = text[m.start()]
         if c == "#":
             continue
@@ -294,7 +295,7 @@ def parse_text(text: str, path: str) -> tuple[Tree | None, list[Diagnostic], fro
 
 
 def _blank_prefix(text: str, end: int) -> str:
-    return re.sub(r"[^\n]+", lambda m: " " * len(m.group()), text[:end]) + text[end:]
+    return _spaces(text[:end]) + text[end:]
 
 
 @dataclass(frozen=True)
@@ -329,7 +330,8 @@ def _open_declaration(err: UnexpectedInput) -> _Open | None | bool:
 
 
 def _next_start(starts: list[int], pos: int, default: int) -> int:
-    return next((s for s in starts if s > pos), default)
+    i = bisect.bisect_right(starts, pos)
+    return starts[i] if i < len(starts) else default
 
 
 def _statement_range(text: str, pos: int, err: UnexpectedInput, body: int, end: int
@@ -365,12 +367,13 @@ def recover(text: str, path: str) -> tuple[str, list[Diagnostic], frozenset[str]
     current = text
     head: tuple[int, int] | None = None  # a declaration head kept for the parser
     resume = 0  # the parser starts (after `head`) at this offset of `current`
+    starts = _declaration_starts(text)  # once: blanking a statement moves no declaration
     for _ in range(MAX_SYNTAX_ERRORS):
         try:
             parser().parse(_resume_view(current, head, resume))
             break
         except UnexpectedInput as err:
-            step = _recover_step(err, path, current, head[0] if head else resume)
+            step = _recover_step(err, path, current, starts)
         diag, region, name, statement, head, resume = step
         diagnostics.append(diag)
         if name:
@@ -382,7 +385,7 @@ def recover(text: str, path: str) -> tuple[str, list[Diagnostic], frozenset[str]
         if resume is None:
             break
     else:
-        line = current.count("\n", 0, resume) + 1
+        line = current.count("\n", 0, resume) + 1 + (current[resume:resume + 1] == "\n")
         diagnostics.append(Diagnostic(
             "E100", f"more than {MAX_SYNTAX_ERRORS} syntax errors: the rest of the file is not read",
             _span_at(path, line, 1), hint="fix the errors above first"))
@@ -402,14 +405,13 @@ def _resume_view(text: str, head: tuple[int, int] | None, resume: int) -> str:
     return blank_head + _blank_prefix(text[b:], resume - b)
 
 
-def _recover_step(err: UnexpectedInput, path: str, text: str, scan_from: int):
+def _recover_step(err: UnexpectedInput, path: str, text: str, starts: list[int]):
     """One syntax error: (diagnostic, dropped region or None, broken name or None, statement
     to blank or None, head to keep, offset to resume at or None to stop)."""
     pos = _error_offset(err, text)
     at_end = pos >= len(text) or isinstance(err, UnexpectedEOF) or (
         getattr(err, "token", None) is not None and err.token.type == "$END")
     decl = _open_declaration(err)
-    starts = _declaration_starts(text, scan_from, stop_after=pos)
     if decl is False:  # no parser state: drop the declaration around the error, go on after it
         start, end, name = _declaration_bounds(text, max(0, min(pos, len(text) - 1)), starts)
         diag = _diagnose(err, path, text, _block_kind(text, start))

@@ -329,3 +329,91 @@ def test_a_length_with_a_unit_says_lengths_take_the_files_units():
     # a name after a number that is no unit gets no such hint
     (d,) = lint_text("scene s { bounds (0, 0) (10, 10) friction 0.1 q }", "t").diagnostics
     assert d.hint is None or "units" not in d.hint
+
+
+# ---- every reader step is linear in the size of the file ------------------------------------
+
+class _TooSlow(Exception):
+    pass
+
+
+def lint_seconds(text: str, limit: float = 30.0) -> float:
+    """Seconds to lint `text` (the best of 3), failing the test past `limit` seconds a run
+    (far above what a linear reader needs on a busy machine; a quadratic one takes minutes)."""
+    import signal
+    import time
+
+    def stop(*_):
+        raise _TooSlow(f"lint of {len(text):,} characters ran past {limit} s")
+
+    old = signal.signal(signal.SIGALRM, stop)
+    try:
+        best = float("inf")
+        for _ in range(3):
+            signal.setitimer(signal.ITIMER_REAL, limit)
+            t0 = time.perf_counter()
+            lint_text(text, "t.plan")
+            best = min(best, time.perf_counter() - t0)
+            signal.setitimer(signal.ITIMER_REAL, 0)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    return best
+
+
+def _broken_last(n: int) -> str:
+    """A valid scene, then a last declaration of about n characters with a typo at its end."""
+    points = " ".join(f"({i % 97}, {i % 89})" for i in range(n // 10))
+    return (VALID + f"part big {{\n  polygon {points}\n  frction 1\n}}\n")
+
+
+def _errors_everywhere(n: int) -> str:
+    """A declaration of about n characters whose every line is broken (recovery stops after
+    MAX_SYNTAX_ERRORS and drops the rest)."""
+    return "part p {\n" + "  polygon (0, 0) (1 0)\n" * (n // 22) + "}\n"
+
+
+@pytest.mark.parametrize("make", [
+    lambda n: "units mm" + " " * n,
+    lambda n: "units mm" + "\n" * n,
+    lambda n: VALID + "\n" * n + "task t {\n" + " " * n,
+    lambda n: "scene s { frction" + " \n" * (n // 2),
+    _broken_last,
+    _errors_everywhere,
+    lambda n: "task t { squeeze p }\n}" + "\n" * n,
+], ids=["trailing-spaces", "trailing-newlines", "unclosed-last", "broken-then-blank",
+        "broken-last-declaration", "errors-everywhere", "stray-brace-then-blank"])
+def test_reading_time_grows_linearly(make):
+    sizes = [10_000, 20_000, 40_000, 80_000]
+    times = [lint_seconds(make(n)) for n in sizes]
+    # linear: t(80k) is about 8 t(10k); quadratic, 64 t(10k). Generous slack for a busy
+    # machine, and an absolute floor for runs of a few milliseconds.
+    assert times[-1] < 16 * times[0] + 0.25, dict(zip(sizes, times, strict=True))
+    assert times[-1] < 8 * times[1] + 0.25, dict(zip(sizes, times, strict=True))
+
+
+def test_a_large_scene_with_one_typo_lints_fast():
+    import math
+
+    n = 3000
+    points = " ".join(f"({50 + 30 * math.cos(2 * math.pi * i / n):.6f}, "
+                      f"{40 + 30 * math.sin(2 * math.pi * i / n):.6f})" for i in range(n))
+    scene = (f"units mm\nscene s {{\n  bounds (0,0) (100,80)\n  obstacle o polygon {points}\n"
+             f"  friction 0.1\n  frction 0.1\n}}\n")
+    assert len(scene) > 69_000
+    assert lint_seconds(scene) < 3.0  # 0.2 s on an idle machine; two minutes before the fix
+    assert [d.code for d in lint_text(scene, "t").diagnostics] == ["E101"]
+
+
+def test_many_syntax_errors_stop_with_a_note_and_the_rest_is_dropped():
+    from mplan.compiler.parse import MAX_SYNTAX_ERRORS
+
+    text = "part ok { polygon (0,0) (1,0) (0,1) }\n" + "scene s {\n" + \
+        "  friction (\n" * (MAX_SYNTAX_ERRORS + 10) + "}\n"
+    diags = lint_text(text, "t").diagnostics
+    syntax = [d for d in diags if d.code == "E100"]
+    assert len(syntax) == MAX_SYNTAX_ERRORS + 1
+    assert syntax[-1].message == (f"more than {MAX_SYNTAX_ERRORS} syntax errors: the rest of "
+                                  f"the file is not read")
+    assert syntax[-1].span.line == 3 + MAX_SYNTAX_ERRORS
+    assert [d.code for d in diags if d.code != "E100"] == ["W601"]  # `ok` is still checked
