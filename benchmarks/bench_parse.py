@@ -92,7 +92,7 @@ def main(argv=None) -> int:
         times.append(time.perf_counter() - t0)
     med = statistics.median(times)
     print(f"{args.declarations} declarations, {len(text.splitlines())} lines, "
-          f"{len(first.diagnostics)} warnings: parse+check median {med:.3f} s over {args.runs} runs "
+          f"{sum(d.count for d in first.diagnostics)} warnings: parse+check median {med:.3f} s over {args.runs} runs "
           f"(min {min(times):.3f} s, budget {BUDGET_SECONDS:.1f} s)")
     return 0 if med < BUDGET_SECONDS else 1
 

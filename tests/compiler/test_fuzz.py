@@ -163,3 +163,36 @@ def test_fast_reader_agrees_with_lark(text):
         return
     if fast is not None:
         assert fast == build(tree, "f.plan")
+
+
+# ---- the campaign's generators, bounded: a few hundred inputs, each under a time limit -------
+
+sys.path.insert(0, str(pathlib.Path(__file__).parents[2] / "benchmarks"))
+from fuzz_campaign import GENERATORS, lint_one  # noqa: E402 (the campaign lives in benchmarks/)
+
+LIMIT_SECONDS = 5.0  # per input; a linear reader takes milliseconds for these sizes
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(sorted(GENERATORS)), st.integers(0, 2**32 - 1),
+       st.sampled_from([50, 300, 2000]))
+def test_campaign_generators_in_bounded_time(tmp_path_factory, kind, seed, size):
+    """Random bytes and text, token and declaration soups, examples with edge numbers (nan,
+    inf, 1e308, -0, huge integers), long names and repeated blocks: no exception, no lint
+    over the limit, every diagnostic inside the file."""
+    import random
+
+    data = GENERATORS[kind](random.Random(seed), size)
+    problem, seconds = lint_one(data, tmp_path_factory.mktemp("fuzz"), LIMIT_SECONDS)
+    assert problem is None, (kind, seed, size, problem)
+
+
+def test_the_time_limit_catches_a_hang(tmp_path, monkeypatch):
+    """The bounded fuzz would notice a reader that hangs (not only one that raises)."""
+    import time
+
+    import fuzz_campaign
+
+    monkeypatch.setattr(fuzz_campaign, "lint_text", lambda text, path: time.sleep(10))
+    problem, seconds = lint_one("units mm", tmp_path, 0.2)
+    assert problem == "hang" and seconds < 5
