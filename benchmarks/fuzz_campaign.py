@@ -143,7 +143,8 @@ GENERATORS = {"bytes": random_bytes, "text": random_text, "tokens": token_soup,
 # ---- running one input --------------------------------------------------------------------
 
 def check_result(result, text: str | None) -> str | None:
-    """What is wrong with a lint result (a diagnostic code or place outside the file)."""
+    """What is wrong with a lint result: an unknown code, a place outside the file, or one
+    syntax error reported twice."""
     lines = text.split("\n") if text is not None else None
     for d in result.diagnostics:
         if d.code not in CODES:
@@ -153,6 +154,9 @@ def check_result(result, text: str | None) -> str | None:
             return f"span outside the file: {d}"
         d.render(text)
         d.to_json()
+    places = [(d.span.line, d.span.column) for d in result.diagnostics if d.code[:2] == "E1"]
+    if len(places) != len(set(places)):
+        return "two syntax errors at one place"
     return None
 
 

@@ -1,8 +1,10 @@
 """The cached LALR parser of .plan files; syntax errors become diagnostics in words.
 
 Recovery: on a syntax error the declaration that holds it is blanked out (characters become
-spaces, newlines stay, so every position is kept) and the file is parsed again, so that one
-run reports the syntax errors of every broken declaration and still checks the rest.
+spaces, newlines stay, so every position is kept) and the parse goes on, so that one run
+reports the syntax errors of every broken declaration and still checks the rest. The
+parser's own state says which declaration that is: the one it was reading, or none (an
+error between declarations drops only the text up to the next one).
 """
 
 from __future__ import annotations
@@ -337,8 +339,11 @@ def _next_start(starts: list[int], pos: int, default: int) -> int:
 def _statement_range(text: str, pos: int, err: UnexpectedInput, body: int, end: int
                      ) -> tuple[int, int] | None:
     """The broken statement to blank, kept inside the declaration's body (after its '{',
-    before its closing '}'); None when nothing of the body can be kept apart."""
+    before its closing '}'), and always through the error (so it is reported once); None
+    when nothing of the body can be kept apart."""
     a, b = _line_range(text, _statement_offset(text, pos, err))
+    if b <= pos:  # the statement began on an earlier line: blank it through the error
+        b = _line_range(text, pos)[1]
     close = text.rfind("}", pos, end)
     a, b = max(a, body), min(b, close) if close >= 0 else b
     return (a, b) if a < b else None

@@ -264,6 +264,12 @@ def test_a_declaration_without_its_closing_brace_does_not_swallow_the_next():
     assert lint_text(text, "t").diagnostics[0].hint == "is a closing '}' missing?"
 
 
+def test_an_unfinished_statement_is_reported_once():
+    text = "task a { squeeze\n 5 }\ntask b { squeeze r }\n"
+    assert summary(text) == [("E100", 2, "unexpected number 5: expected a name"),
+                             ("E202", 3, "unknown part 'r'")]
+
+
 def test_a_broken_statement_before_the_closing_brace_keeps_the_brace():
     text = "part p {\n  polygon (0,0) (1 1) }\ntask b { squeeze r }\n"
     assert summary(text) == [("E100", 2, "unexpected number 1: expected ','"),
