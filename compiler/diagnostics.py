@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import heapq
 import json
 from dataclasses import dataclass, replace
 from enum import Enum
@@ -165,23 +166,23 @@ def source_lines(source: str) -> list[str]:
 
 
 def cap_per_code(diagnostics, limit: int | None = None) -> list[Diagnostic]:
-    """At most `limit` (default MAX_PER_CODE) diagnostics of each code per file, the first
-    ones in the given order; the last one kept of a code carries the count left out."""
+    """The diagnostics sorted by place, with at most `limit` (default MAX_PER_CODE) of each
+    code per file: the first ones, the last of which carries the count left out. Only what
+    is kept is sorted (a file with a million errors costs no million-item sort)."""
     limit = MAX_PER_CODE if limit is None else limit
-    kept: list[Diagnostic] = []
-    shown: dict[tuple[str, str], int] = {}
-    total: dict[tuple[str, str], int] = {}
-    last: dict[tuple[str, str], int] = {}
+    groups: dict[tuple[str, str], list[Diagnostic]] = {}
     for d in diagnostics:
-        key = (d.span.file, d.code)
-        total[key] = total.get(key, 0) + d.count
-        if shown.get(key, 0) < limit:
-            shown[key] = shown.get(key, 0) + 1
-            last[key] = len(kept)
-            kept.append(replace(d, more=0) if d.more else d)
-    for key, i in last.items():
-        if total[key] > shown[key]:
-            kept[i] = replace(kept[i], more=total[key] - shown[key])
+        groups.setdefault((d.span.file, d.code), []).append(d)
+    kept: list[Diagnostic] = []
+    for group in groups.values():
+        total = sum(d.count for d in group)
+        first = heapq.nsmallest(limit, group, key=Diagnostic.sort_key) \
+            if len(group) > limit else sorted(group, key=Diagnostic.sort_key)
+        first = [replace(d, more=0) if d.more else d for d in first]
+        if total > len(first):
+            first[-1] = replace(first[-1], more=total - len(first))
+        kept.extend(first)
+    kept.sort(key=Diagnostic.sort_key)
     return kept
 
 

@@ -57,8 +57,7 @@ def _lint_text(text: str, path: str) -> LintResult:
             except UnexpectedInput:
                 tree = None
             plan = build(tree, path, broken)
-    diags = sorted(list(syntax) + check(plan), key=Diagnostic.sort_key)
-    return LintResult(path, text, plan, tuple(cap_per_code(diags)))
+    return LintResult(path, text, plan, tuple(cap_per_code(list(syntax) + check(plan))))
 
 
 #: The largest source file read, in bytes (documented in docs/language.md); far above any
