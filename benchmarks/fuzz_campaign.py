@@ -225,10 +225,30 @@ def one_megabyte(limit: float) -> dict[str, float]:
         times[name] = seconds
     example = max(EXAMPLES, key=len)
     big = (example + "\n") * (1_000_000 // (len(example) + 1))
-    times["repeated example"] = lint_one(big, pathlib.Path("."), limit * 10)[1]
-    times["broken repeated example"] = lint_one(big.replace("friction", "frction"),
-                                                pathlib.Path("."), limit * 10)[1]
+    shaped = {"repeated example": big, "broken repeated example": big.replace("friction", "frction")}
+    shaped.update(_hostile_megabytes())
+    for name, text in shaped.items():
+        times[name] = lint_one(text, pathlib.Path("."), limit * 10)[1]
     return times
+
+
+def _hostile_megabytes() -> dict[str, str]:
+    """1 MB files shaped against the reader: white space, open heads, nesting, huge tokens,
+    and many declarations each with an error."""
+    mb = 1_000_000
+    return {
+        "trailing white space": "units mm" + " " * mb,
+        "blank lines": "units mm" + "\n" * mb,
+        "braces": "{" * mb,
+        "unclosed heads": "scene s {\n" * (mb // 10),
+        "parentheses": "part p { polygon " + "(" * mb,
+        "one huge number": "scene s { bounds (0,0) (1,1) friction " + "1" * mb + " }",
+        "one long name": "scene " + "n" * mb + " { }",
+        "points without commas": "part p { polygon " + "(1 2) " * (mb // 6) + "}",
+        "empty tasks": "task t { }\n" * (mb // 11),
+        "a check error per scene": "scene s { bounds (0,0) (10,10) friction -1 }\n" * (mb // 45),
+        "a syntax error per scene": "scene s { @ }\n" * (mb // 14),
+    }
 
 
 def main(argv=None) -> int:
@@ -277,6 +297,7 @@ def main(argv=None) -> int:
     print(f"max lint time: {max_time:.3f} s ({slowest})")
     for name, seconds in megabyte.items():
         print(f"1 MB {name}: {seconds:.2f} s")
+    print(f"max time for a 1 MB input: {max(megabyte.values()):.2f} s")
     failed = exceptions + hangs + other + cli_failures
     if failed:
         print(f"failing inputs written to {out}/")

@@ -344,9 +344,21 @@ def _statement_range(text: str, pos: int, err: UnexpectedInput, body: int, end: 
     a, b = _line_range(text, _statement_offset(text, pos, err))
     if b <= pos:  # the statement began on an earlier line: blank it through the error
         b = _line_range(text, pos)[1]
-    close = text.rfind("}", pos, end)
+    close = _closing_brace(text, pos, end)
     a, b = max(a, body), min(b, close) if close >= 0 else b
     return (a, b) if a < b else None
+
+
+_BRACE_OR_COMMENT = re.compile(r"#[^\n]*|\}")
+
+
+def _closing_brace(text: str, pos: int, end: int) -> int:
+    """The first '}' from `pos` on, outside comments: statements hold no braces, so it is the
+    one the parser takes as the end of the declaration (-1 if there is none before `end`)."""
+    for m in _BRACE_OR_COMMENT.finditer(text, pos, end):
+        if text[m.start()] == "}":
+            return m.start()
+    return -1
 
 
 def _not_closed(text: str, path: str, decl: _Open, at: int) -> Diagnostic:

@@ -264,6 +264,18 @@ def test_a_declaration_without_its_closing_brace_does_not_swallow_the_next():
     assert lint_text(text, "t").diagnostics[0].hint == "is a closing '}' missing?"
 
 
+def test_a_broken_one_line_declaration_ends_at_its_own_brace():
+    # the first '}' after the error closes the scene (statements hold no braces, comments
+    # are skipped), so the junk after it is an error between declarations
+    for text in ("scene s { q }\ntsak u { push p }\ntask b { squeeze r }\n",
+                 "scene s { q # }\n}\ntsak u { push p }\ntask b { squeeze r }\n"):
+        assert summary(text) == [
+            ("E100", 1, "unexpected name 'q': expected 'bounds', 'control', 'friction', "
+                        "'obstacle', 'sensing' or '}'"),
+            ("E101", text.count("\n") - 1, "unknown keyword 'tsak'"),
+            ("E202", text.count("\n"), "unknown part 'r'")]
+
+
 def test_an_unfinished_statement_is_reported_once():
     text = "task a { squeeze\n 5 }\ntask b { squeeze r }\n"
     assert summary(text) == [("E100", 2, "unexpected number 5: expected a name"),
