@@ -102,27 +102,36 @@ def read_source(path: str) -> bytes | str:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
     except OSError as e:
         return f"cannot read the file: {e.strerror or e}"
-    with os.fdopen(fd, "rb") as f:
-        try:
-            st = os.fstat(fd)
-            problem = _not_regular(st.st_mode) or _too_large(st.st_size)
-            if problem:
-                return problem
-            data = f.read(MAX_SOURCE_BYTES + 1)
-        except OSError as e:
-            return f"cannot read the file: {e.strerror or e}"
-    if len(data) > MAX_SOURCE_BYTES:  # it grew while being read
-        return _too_large(len(data)) or ""
-    return data
+    try:
+        st = os.fstat(fd)
+        problem = _not_regular(st.st_mode) or _too_large(st.st_size)
+        data = b"" if problem else _read_at_most(fd, MAX_SOURCE_BYTES + 1)
+    except OSError as e:
+        problem = f"cannot read the file: {e.strerror or e}"
+    finally:
+        os.close(fd)
+    if problem:
+        return problem
+    return _too_large(len(data)) or data  # too large only if it grew while being read
+
+
+def _read_at_most(fd: int, limit: int) -> bytes:
+    chunks, size = [], 0
+    while size < limit:
+        chunk = os.read(fd, min(1 << 20, limit - size))
+        if not chunk:
+            break
+        chunks.append(chunk)
+        size += len(chunk)
+    return b"".join(chunks)
 
 
 def lint_file(path: str) -> LintResult:
     data = read_source(path)
     if isinstance(data, str):
-        return LintResult(path, None, None, (Diagnostic(
-            "E001", data, Span.unknown(path),
-            hint=f"mplan reads regular files of up to {MAX_SOURCE_BYTES:,} bytes"
-            if not data.startswith("cannot read") else None),))
+        unreadable = data.startswith("cannot read")  # missing, no permission: nothing to add
+        hint = None if unreadable else f"mplan reads regular files of up to {MAX_SOURCE_BYTES:,} bytes"
+        return LintResult(path, None, None, (Diagnostic("E001", data, Span.unknown(path), hint=hint),))
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:

@@ -280,3 +280,11 @@ def test_default_size_limit_is_64_mb():
     from mplan.compiler import lint
 
     assert lint.MAX_SOURCE_BYTES == 64 * 1024 * 1024
+
+
+def test_lint_file_of_a_directory_or_device_is_a_diagnostic(tmp_path):
+    from mplan.compiler.lint import lint_file
+
+    for path, kind in [(tmp_path, "a directory"), ("/dev/zero", "a character device")]:
+        (d,) = lint_file(str(path)).diagnostics
+        assert (d.code, d.message) == ("E001", f"not a regular file ({kind})")
