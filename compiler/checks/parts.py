@@ -12,6 +12,7 @@ from ..model import PlanFile
 from ..solvers import part_tolerance
 from . import Rule, rule
 from .geometry import RELATIVE_TOLERANCE, polygon_problem
+from .values import shape_in_range
 
 
 def rotational_symmetry(coords) -> int:
@@ -31,8 +32,8 @@ class PartShape(Rule):
                 yield Diagnostic("E209", f"part '{name}' has no polygon", p.name.span,
                                  hint="add `polygon (x, y) (x, y) (x, y) ...`")
                 continue
-            if polygon_problem(p.polygon.coords):
-                continue
+            if not shape_in_range(p.polygon) or polygon_problem(p.polygon.coords):
+                continue  # reported by NumberRanges / Polygons
             convex, k, center_inside = _part_facts(p.polygon.coords,
                                                    p.center.xy if p.center else None)
             if not convex:

@@ -191,12 +191,8 @@ def test_campaign_generators_in_bounded_time(tmp_path_factory, kind, seed, size)
     _campaign_input_is_fine(tmp_path_factory, kind, seed, size)
 
 
-# The number-range crashes (`bounds (0,0) (1e200,1)`: OverflowError in checks/geometry.py;
-# `polygon (0, -1e308) (2, 0) (2, 1) (0, -1e308)`: ValueError in checks/parts.py;
-# `friction angle 1e309 deg`: math domain error in model.py) are fixed on other branches of
-# issue 10; remove this marker once they are merged.
-@pytest.mark.xfail(reason="number-range fixes of issue 10 not merged on this branch",
-                   strict=False)
+# Numbers at the edge (`bounds (0,0) (1e200,1)`, `polygon (0, -1e308) ...`, `friction angle
+# 1e309 deg`) once crashed the checks; they get E310/E311 now.
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1), st.sampled_from([50, 300, 2000]))
 def test_examples_with_edge_numbers_long_names_and_repeated_blocks(tmp_path_factory, seed, size):
