@@ -33,20 +33,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from shapely.geometry import (
-    GeometryCollection,
-    LinearRing,
-    LineString,
-    MultiPoint,
-    Point,
-    Polygon,
-)
+from shapely.geometry import GeometryCollection, LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime import mechanics as mech
 from mplan.runtime.world import World
 
-from ..geometry import snap_grid
+from .geometry import EMPTY, assemble, grid_size, split_geometry
 
 #: Work budget of one arrangement (docs/preimage.md): rays cast (reflections included) per
 #: critical ray, with a floor for small scenes (ordinary scenes cast 1 to 3 per critical ray);
@@ -58,41 +51,9 @@ MAX_RAY_ROUNDS = 200
 SEGMENTS_PER_EDGE = 100
 MIN_SEGMENT_BUDGET = 100_000
 
-EMPTY = GeometryCollection()
-
 
 # --------------------------------------------------------------------------------------------
 # Geometry helpers
-
-
-def split_geometry(g: BaseGeometry | None) -> tuple[list[Polygon], list[LineString], list[Point]]:
-    """Flatten a geometry into its polygons, line strings and points (empties dropped)."""
-    polys: list[Polygon] = []
-    lines: list[LineString] = []
-    points: list[Point] = []
-
-    def walk(h):
-        if h is None or h.is_empty:
-            return
-        if isinstance(h, Polygon):
-            polys.append(h)
-        elif isinstance(h, LinearRing):
-            lines.append(LineString(h.coords))
-        elif isinstance(h, LineString):
-            lines.append(h)
-        elif isinstance(h, Point):
-            points.append(h)
-        elif hasattr(h, "geoms"):
-            for k in h.geoms:
-                walk(k)
-
-    walk(g)
-    return polys, lines, points
-
-
-def grid_size(world: World) -> float:
-    """Snap-rounding grid (`compiler.geometry.snap_grid`)."""
-    return snap_grid(world)
 
 
 def is_degenerate_cone(world: World) -> bool:
@@ -100,26 +61,6 @@ def is_degenerate_cone(world: World) -> bool:
     less than 1,000 snap-grid steps across the whole scene (theta = 0 exactly, or below about
     1e-7 rad), so they cannot bound faces of their own."""
     return 2.0 * world.control_error * world.size <= 1e3 * grid_size(world)
-
-
-def combine(polys=(), lines=(), points=()) -> BaseGeometry:
-    """A single geometry: polygonal part, merged lines, points not already covered."""
-    parts: list[BaseGeometry] = []
-    region = shapely.union_all(list(polys)) if polys else EMPTY
-    if not region.is_empty:
-        parts.append(region)
-    if lines:
-        merged = shapely.line_merge(shapely.union_all(list(lines)))
-        if not merged.is_empty:
-            parts.append(merged)
-    pts = [p for p in points if not any(q.distance(p) < 1e-12 for q in parts)]
-    if pts:
-        parts.append(MultiPoint(pts) if len(pts) > 1 else pts[0])
-    if not parts:
-        return EMPTY
-    if len(parts) == 1:
-        return parts[0]
-    return GeometryCollection(parts)
 
 
 def _wrap(a):
@@ -912,17 +853,6 @@ class Backprojection:
         return self.geometry.buffer(tol).covers(geom)
 
 
-def assemble(polys, lines, pts):
-    """Cells of the arrangement -> (polygonal region, wall segments, isolated points)."""
-    region = shapely.coverage_union_all(polys) if polys else EMPTY
-    if not region.is_empty:
-        region = shapely.simplify(region, 0.0)
-    boundary = shapely.simplify(shapely.line_merge(shapely.union_all(lines)), 0.0) \
-        if lines else EMPTY
-    points = MultiPoint(pts) if pts else EMPTY
-    return region, boundary, points
-
-
 def strong_backprojection(world: World, goal: BaseGeometry, u: float) -> Backprojection:
     """Exact SB(goal, u): every trajectory under command u from these points touches the goal.
 
@@ -940,5 +870,5 @@ def strong_backprojection(world: World, goal: BaseGeometry, u: float) -> Backpro
                           {**arr.info, "cells": arr.n_cells, "bad_cells": int(dmask.sum())})
 
 
-__all__ = ["Arrangement", "ArrangementTooLarge", "Backprojection", "build_arrangement", "combine", "split_geometry",
-           "strong_backprojection", "grid_size"]
+__all__ = ["Arrangement", "ArrangementTooLarge", "Backprojection", "build_arrangement",
+           "strong_backprojection"]

@@ -17,7 +17,8 @@ from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime.world import World
 
-from .backprojection import EMPTY, assemble, build_arrangement
+from .backprojection import build_arrangement
+from .geometry import EMPTY, assemble
 
 __all__ = ["ForwardProjection", "forward_projection", "stick_set"]
 

@@ -34,14 +34,9 @@ from mplan.runtime.mechanics import possible_slide_directions
 from mplan.runtime.world import World
 
 from ..geometry import containment_tolerance
-from .backprojection import (
-    EMPTY,
-    ArrangementTooLarge,
-    grid_size,
-    split_geometry,
-    strong_backprojection,
-)
+from .backprojection import ArrangementTooLarge, strong_backprojection
 from .forward import forward_projection
+from .geometry import EMPTY, grid_size, split_geometry
 
 __all__ = ["MoveStep", "NoPlan", "PlanningBudgetExceeded", "ReachPlan", "plan_reach",
            "describe_edge", "sense_trigger", "TERMINATIONS", "MAX_DIRECTIONS",
