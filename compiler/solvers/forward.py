@@ -1,8 +1,8 @@
 """Exact forward projections FP(S, u) and their stick sets.
 
-Same arrangement engine as `backprojection.py`, in forward mode: rays along +(u +- theta) from
-every free-space vertex and every vertex of the start set, reflected forward where they land on
-an edge. The reachable set is uniform on the cells, so it is the closure of the start cells in
+The arrangement engine of strong backprojections (`arrangement.py`) in forward mode: rays
+along +(u +- theta) from every free-space vertex and every vertex of the start set, reflected
+forward where they land on an edge. The reachable set is uniform on the cells, so it is the closure of the start cells in
 the cell motion graph. `sticking` is the part of it where the robot may end up stuck: reached
 wall pieces on edges where sticking is possible, and reached sticking vertices (corners).
 """
@@ -17,7 +17,7 @@ from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime.world import World
 
-from .backprojection import build_arrangement
+from .arrangement import build_arrangement
 from .geometry import EMPTY, assemble
 
 __all__ = ["ForwardProjection", "forward_projection", "stick_set"]

@@ -34,7 +34,8 @@ from mplan.runtime.mechanics import possible_slide_directions
 from mplan.runtime.world import World
 
 from ..geometry import containment_tolerance
-from .backprojection import ArrangementTooLarge, strong_backprojection
+from .arrangement import ArrangementTooLarge
+from .backprojection import strong_backprojection
 from .forward import forward_projection
 from .geometry import EMPTY, grid_size, split_geometry
 
