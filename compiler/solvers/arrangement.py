@@ -1,15 +1,25 @@
 """The arrangement engine of the reach solvers: the cells of the critical-ray arrangement for
 one command u and the motion graph between them (see docs/preimage.md).
 
-Critical points (free-space vertices, goal and start vertices and endpoints) cast rays in the
-reversed extreme directions -(u +- theta) (forward mode: +(u +- theta)), reflected recursively
-where they land inside an edge. The rays are noded with the edges and the goal and start
-boundaries (shapely snap rounding) and polygonized; the cells are the free faces, the edge
-pieces, the free-space vertices and, for a degenerate cone (theta = 0), the tracks and landings.
-Cells are linked by the motions the mechanics allow (a face exits across a side when some v in
-K crosses it; a face pushes into an edge piece; an edge piece breaks contact into its face and
-slides along the edge in its possible directions; vertices stick, slide off or leave into the
-face sectors met by K). `backprojection.py` and `forward.py` read SB and FP off the graph.
+`build_arrangement` runs the stages in order, one function each:
+
+1. the frame (`_frame`): the cone, the snap grid, and what the mechanics allow on each edge;
+2. critical points (`_critical_points`): free-space vertices, goal and start vertices and
+   endpoints;
+3. rays (`_cast_rays`): from every critical point in the reversed extreme directions
+   -(u +- theta) (forward mode: +(u +- theta)), reflected round by round where they land
+   inside an edge;
+4. faces (`_node`, `_free_faces`): the rays noded with the edges and the goal and start
+   boundaries (shapely snap rounding) and polygonized, the faces inside free space kept;
+5. ring segments (`_face_sides`): every side of every face, its motion directions and its twin;
+6. edge pieces (`_edge_pieces`): the sides on a free-space edge; for a degenerate cone
+   (theta = 0) also tracks and landings (`_find_tracks`);
+7. links (`_link_faces`, `_link_pieces`, `_link_tracks`, `_link_vertex_sectors`): the motions
+   the mechanics allow between cells;
+8. labels (`_goal_cells`, `_start_cells`, `_label_tracks`, `_sticking_cells`): goal, start and
+   sticking cells.
+
+`backprojection.py` and `forward.py` read SB and FP off the resulting cell graph.
 """
 
 from __future__ import annotations
@@ -17,6 +27,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -40,35 +51,6 @@ MIN_RAY_BUDGET = 2_000
 MAX_RAY_ROUNDS = 200
 SEGMENTS_PER_EDGE = 100
 MIN_SEGMENT_BUDGET = 100_000
-
-
-# --------------------------------------------------------------------------------------------
-# Geometry helpers
-
-
-def is_degenerate_cone(world: World) -> bool:
-    """Whether the control cone is one ray for the arrangement: its two extreme rays part by
-    less than 1,000 snap-grid steps across the whole scene (theta = 0 exactly, or below about
-    1e-7 rad), so they cannot bound faces of their own."""
-    return 2.0 * world.control_error * world.size <= 1e3 * grid_size(world)
-
-
-def _wrap(a):
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
-def _sector_meets(start, width, lo, hi, eps=1e-9):
-    """Does the open CCW sector (start, start + width) meet the closed arc [lo, hi]?
-
-    A proper arc must overlap it by more than `eps` (sides along cast rays are exactly extreme
-    directions, rounded by up to eps); a single direction (lo == hi, a degenerate cone) must
-    lie inside it by more than eps: along a side it runs on the side's track, not in the face."""
-    two_pi = 2 * math.pi
-    a = (lo - start) % two_pi
-    span = hi - lo
-    if span <= 0.0:
-        return eps < a < width - eps
-    return a < width - eps or a + span > two_pi + eps
 
 
 # --------------------------------------------------------------------------------------------
@@ -168,33 +150,6 @@ class Arrangement:
                     q.append(d)
         return seen
 
-
-def _edge_arrays(world: World):
-    edges = world.edges
-    A = np.array([e.a for e in edges], dtype=float).reshape(-1, 2)
-    B = np.array([e.b for e in edges], dtype=float).reshape(-1, 2)
-    N = np.array([e.normal for e in edges], dtype=float).reshape(-1, 2)
-    return A, B, N
-
-
-def _snap_vertex_landings(ends, j, s, A, B, tol) -> np.ndarray:
-    """Rays landing within 10 tol of an edge's end land on that vertex: move their ends onto it
-    exactly. Returns which rays land on a vertex (they reflect nowhere: the vertex casts its
-    own rays)."""
-    on = np.zeros(len(ends), bool)
-    hit = np.flatnonzero(j >= 0)
-    if len(hit) == 0:
-        return on
-    jj, ss = j[hit], s[hit]
-    length = np.hypot(*(B[jj] - A[jj]).T)
-    at_a = ss * length <= 10 * tol
-    at_b = ~at_a & ((1 - ss) * length <= 10 * tol)
-    ends[hit[at_a]] = A[jj[at_a]]
-    ends[hit[at_b]] = B[jj[at_b]]
-    on[hit[at_a | at_b]] = True
-    return on
-
-
 class ArrangementTooLarge(Exception):
     """One arrangement exceeds its work budget; the message says which and by how much."""
 
@@ -203,24 +158,170 @@ class ArrangementTooLarge(Exception):
         kind = "strong backprojection" if mode == "backward" else "forward projection"
         super().__init__(f"the {kind} under {math.degrees(u):g} deg {what}")
 
-
 def ray_budget(n_critical_rays: int) -> int:
     """Most rays (reflections included) one arrangement may cast."""
     return max(MIN_RAY_BUDGET, RAYS_PER_CRITICAL_RAY * n_critical_rays)
-
 
 def segment_budget(n_edges: int) -> int:
     """Most noded segments one arrangement may have."""
     return max(MIN_SEGMENT_BUDGET, SEGMENTS_PER_EDGE * n_edges)
 
+def is_degenerate_cone(world: World) -> bool:
+    """Whether the control cone is one ray for the arrangement: its two extreme rays part by
+    less than 1,000 snap-grid steps across the whole scene (theta = 0 exactly, or below about
+    1e-7 rad), so they cannot bound faces of their own."""
+    return 2.0 * world.control_error * world.size <= 1e3 * grid_size(world)
 
-def _cast_rays(world, free, crit_arr, dirs, mode, sticking_edge, gl_hit, u):
+# --------------------------------------------------------------------------------------------
+# Building it, stage by stage
+
+
+def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry | None = None,
+                      start: BaseGeometry | None = None) -> Arrangement:
+    """Arrangement of edges, goal/start boundaries and the critical rays for command u.
+
+    mode "backward": rays along -(u +- theta) (strong backprojections);
+    mode "forward": rays along +(u +- theta) (forward projections).
+    """
+    fr = _frame(world, u, mode)
+    sets = _split_sets(goal, start, fr.free, fr.tol)
+    ray_segs, n_rays, rounds = _cast_rays(fr, _critical_points(world, sets), sets.goal_line_zone)
+    noded, noded_parts = _node(fr, ray_segs, sets)
+    faces, rx, ry = _free_faces(noded_parts, fr.free)
+    sides = _face_sides(faces, fr, sets)
+    pieces, edge_tree = _edge_pieces(world, sides, fr.g)
+    vkey = {(int(round(v.point[0] / fr.g)), int(round(v.point[1] / fr.g))): vi
+            for vi, v in enumerate(world.vertices)}
+    tracks = _find_tracks(noded, fr, edge_tree, vkey) if fr.degenerate else _Tracks.none()
+    cx = _Cells(fr, faces, rx, ry, sides, pieces, vkey, tracks)
+
+    succ: list[list[int]] = [[] for _ in range(cx.ncell)]
+    _link_faces(cx, succ)
+    _link_pieces(cx, succ)
+    _link_tracks(cx, succ)
+    _link_vertex_sectors(cx, succ)
+
+    goal_mask = _goal_cells(cx, sets)
+    start_mask = _start_cells(cx, sets)
+    if len(tracks.lines):
+        _label_tracks(cx, sets, goal_mask, start_mask)
+    stick = _sticking_cells(cx)
+    bad = stick & ~goal_mask
+
+    info = {"rays": n_rays, "ray_rounds": rounds, "segments": len(noded_parts), "faces": cx.nf,
+            "pieces": cx.npc}
+    if fr.degenerate:
+        info["tracks"] = len(tracks.lines)
+    piece_list = [(int(e), ln) for e, ln in zip(pieces.edge, pieces.lines, strict=True)]
+    return Arrangement(world, u, list(faces), piece_list, cx.nv, succ, goal_mask, start_mask,
+                       bad, stick, n_rays, info, tracks.lines, tracks.landings)
+
+
+@dataclass(frozen=True)
+class _Frame:
+    """What one build fixes: the command and its cone, the snap grid, and what the mechanics
+    allow on each edge under u."""
+
+    world: World
+    u: float
+    mode: str  # "backward" or "forward"
+    theta: float  # the control error
+    alpha: float  # the friction angle
+    gtheta: float  # the cone's half-angle for the cell geometry (0 for a degenerate cone)
+    degenerate: bool
+    free: BaseGeometry  # the free space (prepared)
+    tol: float
+    g: float  # the snap-rounding grid
+    dirs: np.ndarray  # the directions the critical rays are cast in
+    sticking: np.ndarray  # per edge: sticking is possible
+    breaks: list[bool]  # per edge: contact can break
+    slide: list  # per edge: the possible slide directions (+1 along the tangent, -1 against)
+
+
+def _frame(world: World, u: float, mode: str) -> _Frame:
+    theta, alpha = world.control_error, world.friction_angle
+    if not theta < math.pi / 2:
+        raise ValueError("control error must be below 90 degrees")
+    free = world.free_space
+    shapely.prepare(free)
+    sign = -1.0 if mode == "backward" else 1.0
+    degenerate = is_degenerate_cone(world)
+    gtheta = 0.0 if degenerate else theta
+    dirs = np.array([[math.cos(u - gtheta), math.sin(u - gtheta)],
+                     [math.cos(u + gtheta), math.sin(u + gtheta)]]) * sign
+    if degenerate:
+        dirs = dirs[:1]
+    edges = world.edges
+    return _Frame(
+        world, u, mode, theta, alpha, gtheta, degenerate, free, world.tolerance,
+        grid_size(world), dirs,
+        np.array([mech.can_stick_on_edge(e, u, theta, alpha) for e in edges], bool),
+        [mech.can_break_contact(e, u, theta) for e in edges],
+        [mech.possible_slide_directions(e, u, theta, alpha) for e in edges])
+
+
+@dataclass(frozen=True)
+class _Sets:
+    """The goal and start sets in parts, with the unions and the 10 tol zones the stages test
+    (start regions clipped to free space)."""
+
+    gpolys: list[Polygon]
+    glines: list[LineString]
+    gpoints: list[Point]
+    spolys: list[Polygon]
+    slines: list[LineString]
+    spoints: list[Point]
+    goal_lines: BaseGeometry
+    goal_region: BaseGeometry
+    goal_line_zone: BaseGeometry  # rays landing here do not reflect; sides here lead to the goal
+    goal_region_zone: BaseGeometry
+    start_lines: BaseGeometry
+    start_line_zone: BaseGeometry
+
+
+def _split_sets(goal: BaseGeometry | None, start: BaseGeometry | None, free: BaseGeometry,
+                tol: float) -> _Sets:
+    gpolys, glines, gpoints = split_geometry(goal)
+    spolys, slines, spoints = split_geometry(start)
+    spolys = [p for p in (q.intersection(free) for q in spolys) if not p.is_empty]
+    spolys = split_geometry(GeometryCollection(spolys))[0] if spolys else []
+    goal_lines = shapely.union_all(glines) if glines else EMPTY
+    goal_region = shapely.union_all(gpolys) if gpolys else EMPTY
+    line_zone = goal_lines.buffer(10 * tol) if not goal_lines.is_empty else EMPTY
+    region_zone = goal_region.buffer(10 * tol) if not goal_region.is_empty else EMPTY
+    for geom in (goal_lines, goal_region, line_zone):
+        if not geom.is_empty:
+            shapely.prepare(geom)
+    start_lines = shapely.union_all(slines) if slines else EMPTY
+    start_zone = start_lines.buffer(10 * tol) if slines else EMPTY
+    return _Sets(gpolys, glines, gpoints, spolys, slines, spoints, goal_lines, goal_region,
+                 line_zone, region_zone, start_lines, start_zone)
+
+
+def _critical_points(world: World, sets: _Sets) -> np.ndarray:
+    """Free-space vertices, goal and start region vertices, line vertices and points."""
+    crit = [v.point for v in world.vertices]
+    for geom in [*sets.gpolys, *sets.spolys]:
+        for ring in [geom.exterior, *geom.interiors]:
+            crit.extend(tuple(c) for c in ring.coords[:-1])
+    for geom in [*sets.glines, *sets.slines]:
+        crit.extend(tuple(c) for c in geom.coords)
+    crit.extend((p.x, p.y) for p in [*sets.gpoints, *sets.spoints])
+    return np.array(crit, dtype=float).reshape(-1, 2)
+
+
+# --------------------------------------------------------------------------------------------
+# Rays
+
+
+def _cast_rays(fr: _Frame, crit_arr: np.ndarray, goal_hit: BaseGeometry):
     """Cast the critical rays and, round by round, their reflections: (segments, rays, rounds).
 
     Raises ArrangementTooLarge past `ray_budget` (rays at nearly right angles to u bounce
     between walls about 1 / (90 deg - theta) times)."""
+    world, dirs = fr.world, fr.dirs
     A, B, N = _edge_arrays(world)
-    tol, g = world.tolerance, grid_size(world)
+    tol, g = fr.tol, fr.g
     origins = np.repeat(crit_arr, len(dirs), axis=0)
     rdirs = np.tile(dirs, (len(crit_arr), 1))
     ext = 20.0 * g
@@ -237,15 +338,15 @@ def _cast_rays(world, free, crit_arr, dirs, mode, sticking_edge, gl_hit, u):
             over = f"more than {budget} rays" if n_rays > budget else \
                 f"more than {MAX_RAY_ROUNDS} rounds of reflections"
             raise ArrangementTooLarge(
-                u, mode, f"needs {over} ({n_rays} rays cast in {rounds} rounds; its budget: "
-                f"{budget} rays, {RAYS_PER_CRITICAL_RAY} per critical ray or at least "
+                fr.u, fr.mode, f"needs {over} ({n_rays} rays cast in {rounds} rounds; its "
+                f"budget: {budget} rays, {RAYS_PER_CRITICAL_RAY} per critical ray or at least "
                 f"{MIN_RAY_BUDGET}, and {MAX_RAY_ROUNDS} rounds)")
         t, j, s = _cast(origins, rdirs, A, B, tol, 2.0 * world.size)
         t = np.where(np.isfinite(t), t, 2.0 * world.size)
         ends = origins + rdirs * t[:, None]
         on_vertex = _snap_vertex_landings(ends, j, s, A, B, tol)
         mids = origins + rdirs * (0.5 * t)[:, None]
-        keep = shapely.intersects_xy(free, mids[:, 0], mids[:, 1])
+        keep = shapely.intersects_xy(fr.free, mids[:, 0], mids[:, 1])
         if first:
             # rays of critical points leave from the point itself
             starts_ = origins
@@ -257,29 +358,34 @@ def _cast_rays(world, free, crit_arr, dirs, mode, sticking_edge, gl_hit, u):
         tips = np.where(on_vertex[:, None], ends, ends + rdirs * ext)
         seg = np.stack([starts_, tips], axis=1)[keep]
         segs.append(seg)
-        # reflections: a ray landing inside an edge starts reversed/forward rays there
-        new_o, new_d = [], []
-        for idx in np.flatnonzero(keep & (j >= 0) & ~on_vertex):
-            jj = int(j[idx])
-            ss = float(s[idx])
-            if mode == "backward" and sticking_edge[jj]:
-                continue  # the whole edge is bad (or goal): no change of D along it here
-            h = ends[idx]
-            if mode == "backward" and not gl_hit.is_empty and \
-                    shapely.intersects_xy(gl_hit, h[0], h[1]):
-                continue
-            key = (jj, int(round(ss * 1e9)))
-            if key in seen_hits:
-                continue
-            seen_hits.add(key)
-            for w in dirs:
-                if w[0] * N[jj, 0] + w[1] * N[jj, 1] > 1e-9:
-                    new_o.append(h)
-                    new_d.append(w)
-        origins = np.array(new_o, dtype=float).reshape(-1, 2)
-        rdirs = np.array(new_d, dtype=float).reshape(-1, 2)
+        hits = np.flatnonzero(keep & (j >= 0) & ~on_vertex)
+        origins, rdirs = _reflections(fr, N, ends, j, s, hits, goal_hit, seen_hits)
     ray_segs = np.concatenate(segs) if segs else np.zeros((0, 2, 2))
     return ray_segs, n_rays, rounds
+
+
+def _reflections(fr: _Frame, N, ends, j, s, hits, goal_hit, seen_hits):
+    """A ray landing inside an edge (`hits`) starts reversed/forward rays there, into free
+    space (edge normals `N`): (origins, directions) of the next round."""
+    backward = fr.mode == "backward"
+    new_o, new_d = [], []
+    for idx in hits:
+        jj = int(j[idx])
+        ss = float(s[idx])
+        if backward and fr.sticking[jj]:
+            continue  # the whole edge is bad (or goal): no change of D along it here
+        h = ends[idx]
+        if backward and not goal_hit.is_empty and shapely.intersects_xy(goal_hit, h[0], h[1]):
+            continue
+        key = (jj, int(round(ss * 1e9)))
+        if key in seen_hits:
+            continue
+        seen_hits.add(key)
+        for w in fr.dirs:
+            if w[0] * N[jj, 0] + w[1] * N[jj, 1] > 1e-9:
+                new_o.append(h)
+                new_d.append(w)
+    return np.array(new_o, dtype=float).reshape(-1, 2), np.array(new_d, dtype=float).reshape(-1, 2)
 
 
 def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, tmin: float,
@@ -318,9 +424,7 @@ def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, t
     out_j[~np.isfinite(out_t)] = -1
     return out_t, out_j, out_s
 
-
 _TREE_CACHE: dict = {}
-
 
 def _edge_tree(A: np.ndarray, B: np.ndarray):
     key = (A.tobytes(), B.tobytes())
@@ -332,86 +436,97 @@ def _edge_tree(A: np.ndarray, B: np.ndarray):
         _TREE_CACHE[key] = tree
     return tree
 
-
-def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry | None = None,
-                      start: BaseGeometry | None = None) -> Arrangement:
-    """Arrangement of edges, goal/start boundaries and the critical rays for command u.
-
-    mode "backward": rays along -(u +- theta) (strong backprojections);
-    mode "forward": rays along +(u +- theta) (forward projections).
-    """
-    theta, alpha = world.control_error, world.friction_angle
-    if not theta < math.pi / 2:
-        raise ValueError("control error must be below 90 degrees")
-    free = world.free_space
-    shapely.prepare(free)
-    tol = world.tolerance
-    g = grid_size(world)
-    sign = -1.0 if mode == "backward" else 1.0
-    degenerate = is_degenerate_cone(world)
-    gtheta = 0.0 if degenerate else theta  # the cone's half-angle for the cell geometry
-    dirs = np.array([[math.cos(u - gtheta), math.sin(u - gtheta)],
-                     [math.cos(u + gtheta), math.sin(u + gtheta)]]) * sign
-    if degenerate:
-        dirs = dirs[:1]
-    A, B, N = _edge_arrays(world)
+def _edge_arrays(world: World):
     edges = world.edges
-    m = len(edges)
-    sticking_edge = np.array([mech.can_stick_on_edge(e, u, theta, alpha) for e in edges], bool)
+    A = np.array([e.a for e in edges], dtype=float).reshape(-1, 2)
+    B = np.array([e.b for e in edges], dtype=float).reshape(-1, 2)
+    N = np.array([e.normal for e in edges], dtype=float).reshape(-1, 2)
+    return A, B, N
 
-    gpolys, glines, gpoints = split_geometry(goal)
-    spolys, slines, spoints = split_geometry(start)
-    spolys = [p for p in (q.intersection(free) for q in spolys) if not p.is_empty]
-    spolys = split_geometry(GeometryCollection(spolys))[0] if spolys else []
-    goal_lines_geom = shapely.union_all(glines) if glines else EMPTY
-    goal_poly_geom = shapely.union_all(gpolys) if gpolys else EMPTY
-    if not goal_lines_geom.is_empty:
-        shapely.prepare(goal_lines_geom)
-    if not goal_poly_geom.is_empty:
-        shapely.prepare(goal_poly_geom)
-    gl_hit = goal_lines_geom.buffer(10 * tol) if not goal_lines_geom.is_empty else EMPTY
-    if not gl_hit.is_empty:
-        shapely.prepare(gl_hit)
+def _snap_vertex_landings(ends, j, s, A, B, tol) -> np.ndarray:
+    """Rays landing within 10 tol of an edge's end land on that vertex: move their ends onto it
+    exactly. Returns which rays land on a vertex (they reflect nowhere: the vertex casts its
+    own rays)."""
+    on = np.zeros(len(ends), bool)
+    hit = np.flatnonzero(j >= 0)
+    if len(hit) == 0:
+        return on
+    jj, ss = j[hit], s[hit]
+    length = np.hypot(*(B[jj] - A[jj]).T)
+    at_a = ss * length <= 10 * tol
+    at_b = ~at_a & ((1 - ss) * length <= 10 * tol)
+    ends[hit[at_a]] = A[jj[at_a]]
+    ends[hit[at_b]] = B[jj[at_b]]
+    on[hit[at_a | at_b]] = True
+    return on
 
-    # Critical points.
-    crit = [v.point for v in world.vertices]
-    for geom in [*gpolys, *spolys]:
-        for ring in [geom.exterior, *geom.interiors]:
-            crit.extend(tuple(c) for c in ring.coords[:-1])
-    for geom in [*glines, *slines]:
-        crit.extend(tuple(c) for c in geom.coords)
-    crit.extend((p.x, p.y) for p in [*gpoints, *spoints])
-    crit_arr = np.array(crit, dtype=float).reshape(-1, 2)
+# --------------------------------------------------------------------------------------------
+# Cells: faces, their sides, edge pieces
 
-    ray_segs, n_rays, rounds = _cast_rays(world, free, crit_arr, dirs, mode, sticking_edge,
-                                          gl_hit, u)
 
-    linework = [free.boundary]
+def _node(fr: _Frame, ray_segs: np.ndarray, sets: _Sets):
+    """The free-space boundary, the rays and the goal and start boundaries noded on the snap
+    grid: (the noded union, its segments). Raises ArrangementTooLarge past `segment_budget`."""
+    linework = [fr.free.boundary]
     if len(ray_segs):
         linework.append(shapely.multilinestrings(shapely.linestrings(ray_segs)))
-    linework.extend(glines)
-    linework.extend(p.boundary for p in gpolys)
-    linework.extend(slines)
-    linework.extend(p.boundary for p in spolys)
-    noded = shapely.unary_union(linework, grid_size=g)
+    linework.extend(sets.glines)
+    linework.extend(p.boundary for p in sets.gpolys)
+    linework.extend(sets.slines)
+    linework.extend(p.boundary for p in sets.spolys)
+    noded = shapely.unary_union(linework, grid_size=fr.g)
     noded_parts = shapely.get_parts(noded)
+    m = len(fr.world.edges)
     if len(noded_parts) > segment_budget(m):
-        raise ArrangementTooLarge(u, mode, f"has {len(noded_parts)} segments (its budget: "
-                                           f"{segment_budget(m)}, {SEGMENTS_PER_EDGE} per edge "
-                                           f"or at least {MIN_SEGMENT_BUDGET})")
-    faces_all = np.array(shapely.get_parts(shapely.polygonize(noded_parts)))
-    if len(faces_all):
-        reps = shapely.point_on_surface(faces_all)
-        rx, ry = shapely.get_x(reps), shapely.get_y(reps)
-        inside = shapely.contains_xy(free, rx, ry)
-        faces = faces_all[inside]
-        rx, ry = rx[inside], ry[inside]
-    else:
-        faces = faces_all
-        rx = ry = np.zeros(0)
-    nf = len(faces)
+        raise ArrangementTooLarge(fr.u, fr.mode,
+                                  f"has {len(noded_parts)} segments (its budget: "
+                                  f"{segment_budget(m)}, {SEGMENTS_PER_EDGE} per edge "
+                                  f"or at least {MIN_SEGMENT_BUDGET})")
+    return noded, noded_parts
 
-    # Ring segments of all faces.
+
+def _free_faces(noded_parts, free: BaseGeometry):
+    """The faces of the noded segments that lie in free space, and a point inside each:
+    (faces, x, y)."""
+    faces_all = np.array(shapely.get_parts(shapely.polygonize(noded_parts)))
+    if not len(faces_all):
+        return faces_all, np.zeros(0), np.zeros(0)
+    reps = shapely.point_on_surface(faces_all)
+    rx, ry = shapely.get_x(reps), shapely.get_y(reps)
+    inside = shapely.contains_xy(free, rx, ry)
+    return faces_all[inside], rx[inside], ry[inside]
+
+
+class _Sides(NamedTuple):
+    """The sides of all faces, one row a side, each ring's sides in order (cyclic).
+
+    Per side: `p0` -> `p1`, its `ring` and `face`, `prev` (the ring's previous side), `length`,
+    `exits` / `enters` (some v in K crosses it out of / into the face), `key0` (the grid key of
+    p0), `seg_id` (the noded segment it lies on: the sides of two faces along one segment share
+    it), `nonzero` (not shorter than a grid step), `mids`, `on_goal_line`, `on_start_line`.
+    Per ring: `face_left` (the face lies left of its sides); per segment: `counts` (its sides).
+    """
+
+    p0: np.ndarray
+    p1: np.ndarray
+    ring: np.ndarray
+    face: np.ndarray
+    prev: np.ndarray
+    length: np.ndarray
+    exits: np.ndarray
+    enters: np.ndarray
+    key0: np.ndarray
+    seg_id: np.ndarray
+    nonzero: np.ndarray
+    mids: np.ndarray
+    on_goal_line: np.ndarray
+    on_start_line: np.ndarray
+    face_left: np.ndarray
+    counts: np.ndarray
+
+
+def _face_sides(faces, fr: _Frame, sets: _Sets) -> _Sides:
+    g, u, gtheta = fr.g, fr.u, fr.gtheta
     rings, ring_face = shapely.get_rings(faces, return_index=True)
     coords, coord_ring = shapely.get_coordinates(rings, return_index=True)
     same = coord_ring[:-1] == coord_ring[1:]
@@ -442,24 +557,45 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     _, seg_id, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
     seg_id = seg_id.ravel()
     mids = 0.5 * (p0 + p1)
+    # previous side of each side within its ring (cyclic)
+    ring_first = np.r_[0, np.flatnonzero(seg_ring[1:] != seg_ring[:-1]) + 1]
+    ring_last = np.r_[ring_first[1:] - 1, len(seg_ring) - 1]
+    prev = np.arange(len(seg_ring)) - 1
+    prev[ring_first] = ring_last
+    return _Sides(p0, p1, seg_ring, seg_face, prev, seglen, exits, enters, ik0, seg_id, nonzero,
+                  mids, _sides_in(sets.goal_line_zone, mids, nonzero),
+                  _sides_in(sets.start_line_zone, mids, nonzero), face_left, counts)
 
-    on_goal_line = np.zeros(len(i0), bool)
-    if not goal_lines_geom.is_empty and len(i0):
-        on_goal_line = shapely.intersects_xy(goal_lines_geom.buffer(10 * tol), mids[:, 0],
-                                             mids[:, 1]) & nonzero
-    start_lines_geom = shapely.union_all(slines) if slines else EMPTY
-    on_start_line = np.zeros(len(i0), bool)
-    if not start_lines_geom.is_empty and len(i0):
-        on_start_line = shapely.intersects_xy(start_lines_geom.buffer(10 * tol), mids[:, 0],
-                                              mids[:, 1]) & nonzero
 
-    # Edge pieces: segments that only one free face has.
-    boundary_occ = np.flatnonzero((counts[seg_id] == 1) & nonzero)
-    edge_lines = [e.segment() for e in edges]
-    tree = shapely.STRtree(edge_lines)
-    bmid = shapely.points(mids[boundary_occ])
-    near = tree.query_nearest(bmid, return_distance=True, all_matches=False)
-    (qi, ti), dist = near
+def _sides_in(zone: BaseGeometry, mids: np.ndarray, nonzero: np.ndarray) -> np.ndarray:
+    """Which sides (of at least a grid step) have their midpoint in `zone`."""
+    if zone.is_empty or not len(mids):
+        return np.zeros(len(mids), bool)
+    return shapely.intersects_xy(zone, mids[:, 0], mids[:, 1]) & nonzero
+
+
+class _Pieces(NamedTuple):
+    """Edge pieces: sides only one free face has, on a free-space edge; per piece its `side`,
+    `edge`, ends `a` and `b` (in the edge's tangent direction), `param` (the midpoint's
+    parameter along the edge), `lines` (a -> b) and `mid`."""
+
+    side: np.ndarray
+    edge: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    param: np.ndarray
+    lines: np.ndarray | list
+    mid: np.ndarray
+
+
+def _edge_pieces(world: World, sides: _Sides, g: float) -> tuple[_Pieces, shapely.STRtree]:
+    """The edge pieces, and the STRtree of the free-space edges that found them."""
+    counts, seg_id = sides.counts, sides.seg_id
+    boundary_occ = np.flatnonzero((counts[seg_id] == 1) & sides.nonzero)
+    edges = world.edges
+    tree = shapely.STRtree([e.segment() for e in edges])
+    bmid = shapely.points(sides.mids[boundary_occ])
+    (qi, ti), dist = tree.query_nearest(bmid, return_distance=True, all_matches=False)
     piece_edge_occ = np.full(len(boundary_occ), -1, dtype=np.int64)
     piece_edge_occ[qi] = ti
     good = (np.asarray(dist) <= 1e3 * g)
@@ -467,202 +603,192 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     mask_ok[qi[good]] = True
     boundary_occ = boundary_occ[mask_ok]
     piece_edge = piece_edge_occ[mask_ok]
-    npc = len(boundary_occ)
-    nv = len(world.vertices)
-    vkey = {}
-    for vi, v in enumerate(world.vertices):
-        vkey[(int(round(v.point[0] / g)), int(round(v.point[1] / g)))] = vi
-    tracks = _find_tracks(noded, free, u, g, tree, vkey) if degenerate else _Tracks.none()
-    t0 = nf + npc + nv  # first track cell
-    l0 = t0 + len(tracks.lines)  # first landing cell
-    sink = l0 + len(tracks.landing_edge)
-    ncell = sink + 1
-    succ: list[list[int]] = [[] for _ in range(ncell)]
 
-    # face -> face across shared segments (or into the goal sink across a goal line)
-    order = np.argsort(seg_id, kind="stable")
-    sid_sorted = seg_id[order]
-    pair_pos = np.flatnonzero((sid_sorted[:-1] == sid_sorted[1:]))
-    for pp in pair_pos:
-        a_, b_ = order[pp], order[pp + 1]
-        if not nonzero[a_]:
-            continue
-        fa, fb = int(seg_face[a_]), int(seg_face[b_])
-        if on_goal_line[a_]:
-            if exits[a_]:
-                succ[fa].append(sink)
-            if exits[b_]:
-                succ[fb].append(sink)
-            continue
-        if exits[a_]:
-            succ[fa].append(fb)
-        if exits[b_]:
-            succ[fb].append(fa)
-
-    # pieces
-    pieces: list[tuple[int, LineString]] = []
     TA = np.array([e.a for e in edges], dtype=float).reshape(-1, 2)
     TT = np.array([e.tangent for e in edges], dtype=float).reshape(-1, 2)
-    pa, pb = p0[boundary_occ], p1[boundary_occ]
+    pa, pb = sides.p0[boundary_occ], sides.p1[boundary_occ]
     ta = np.einsum("ij,ij->i", pa - TA[piece_edge], TT[piece_edge])
     tb = np.einsum("ij,ij->i", pb - TA[piece_edge], TT[piece_edge])
     flip = ta > tb
     pa2 = np.where(flip[:, None], pb, pa)
     pb2 = np.where(flip[:, None], pa, pb)
-    piece_param = 0.5 * (ta + tb)
-    piece_lines = shapely.linestrings(np.stack([pa2, pb2], axis=1)) if npc else []
-    pm = 0.5 * (pa2 + pb2)
-    breaks = [mech.can_break_contact(e, u, theta) for e in edges]
+    lines = shapely.linestrings(np.stack([pa2, pb2], axis=1)) if len(boundary_occ) else []
+    pieces = _Pieces(boundary_occ, piece_edge, pa2, pb2, 0.5 * (ta + tb), lines,
+                     0.5 * (pa2 + pb2))
+    return pieces, tree
+
+
+@dataclass(frozen=True)
+class _Cells:
+    """The arrangement's cells before they are linked and labelled, and their numbering: faces
+    from 0, pieces from `nf`, vertices from `v0`, tracks from `t0`, landings from `l0`, then
+    the goal `sink`."""
+
+    fr: _Frame
+    faces: np.ndarray
+    rx: np.ndarray  # a point inside each face
+    ry: np.ndarray
+    sides: _Sides
+    pieces: _Pieces
+    vkey: dict[tuple[int, int], int]  # grid key of each free-space vertex -> its index
+    tracks: _Tracks
+
+    @property
+    def nf(self) -> int:
+        return len(self.faces)
+
+    @property
+    def npc(self) -> int:
+        return len(self.pieces.side)
+
+    @property
+    def nv(self) -> int:
+        return len(self.fr.world.vertices)
+
+    @property
+    def v0(self) -> int:
+        return self.nf + self.npc
+
+    @property
+    def t0(self) -> int:
+        return self.v0 + self.nv
+
+    @property
+    def l0(self) -> int:
+        return self.t0 + len(self.tracks.lines)
+
+    @property
+    def sink(self) -> int:
+        return self.l0 + len(self.tracks.landing_edge)
+
+    @property
+    def ncell(self) -> int:
+        return self.sink + 1
+
+    @property
+    def vertex_xy(self) -> np.ndarray:
+        return np.array([v.point for v in self.fr.world.vertices], dtype=float).reshape(-1, 2)
+
+
+# --------------------------------------------------------------------------------------------
+# Links: the motions between cells
+
+
+def _link_faces(cx: _Cells, succ: list[list[int]]) -> None:
+    """Face -> face across shared segments (or into the goal sink across a goal line)."""
+    s = cx.sides
+    order = np.argsort(s.seg_id, kind="stable")
+    sid_sorted = s.seg_id[order]
+    pair_pos = np.flatnonzero((sid_sorted[:-1] == sid_sorted[1:]))
+    for pp in pair_pos:
+        a_, b_ = order[pp], order[pp + 1]
+        if not s.nonzero[a_]:
+            continue
+        fa, fb = int(s.face[a_]), int(s.face[b_])
+        if s.on_goal_line[a_]:
+            if s.exits[a_]:
+                succ[fa].append(cx.sink)
+            if s.exits[b_]:
+                succ[fb].append(cx.sink)
+            continue
+        if s.exits[a_]:
+            succ[fa].append(fb)
+        if s.exits[b_]:
+            succ[fb].append(fa)
+
+
+def _link_pieces(cx: _Cells, succ: list[list[int]]) -> None:
+    """Face <-> its edge pieces (pushing in, breaking contact); pieces slide to the next piece
+    along their edge and to the vertex at its end; vertices slide off onto their pieces."""
+    fr, pc, nf, npc = cx.fr, cx.pieces, cx.nf, cx.npc
     for k in range(npc):
-        jj = int(piece_edge[k])
-        occ = boundary_occ[k]
-        pieces.append((jj, piece_lines[k]))
+        jj = int(pc.edge[k])
+        occ = pc.side[k]
         cell = nf + k
-        f = int(seg_face[occ])
-        if exits[occ]:
+        f = int(cx.sides.face[occ])
+        if cx.sides.exits[occ]:
             succ[f].append(cell)
-        if breaks[jj]:
+        if fr.breaks[jj]:
             succ[cell].append(f)
 
-    vstart = {}  # edge -> vertex at its a end
-    vend = {}
-    for vi, v in enumerate(world.vertices):
-        vstart[v.outgoing] = vi
-        vend[v.incoming] = vi
-    slide = [mech.possible_slide_directions(e, u, theta, alpha) for e in edges]
+    world, slide = fr.world, fr.slide
+    vstart = {v.outgoing: vi for vi, v in enumerate(world.vertices)}  # edge -> vertex at its a
+    vend = {v.incoming: vi for vi, v in enumerate(world.vertices)}
     first_piece: dict[int, int] = {}
     last_piece: dict[int, int] = {}
     if npc:
-        ordp = np.lexsort((piece_param, piece_edge))
+        ordp = np.lexsort((pc.param, pc.edge))
         for a_, b_ in zip(ordp[:-1], ordp[1:], strict=False):
-            if piece_edge[a_] == piece_edge[b_]:
-                jj = int(piece_edge[a_])
+            if pc.edge[a_] == pc.edge[b_]:
+                jj = int(pc.edge[a_])
                 if 1 in slide[jj]:
                     succ[nf + a_].append(nf + b_)
                 if -1 in slide[jj]:
                     succ[nf + b_].append(nf + a_)
         for k in ordp:
-            jj = int(piece_edge[k])
+            jj = int(pc.edge[k])
             first_piece.setdefault(jj, int(k))
             last_piece[jj] = int(k)
-    for jj in range(m):
+    for jj in range(len(world.edges)):
         if jj in first_piece and -1 in slide[jj] and jj in vstart:
-            succ[nf + first_piece[jj]].append(nf + npc + vstart[jj])
+            succ[nf + first_piece[jj]].append(cx.v0 + vstart[jj])
         if jj in last_piece and 1 in slide[jj] and jj in vend:
-            succ[nf + last_piece[jj]].append(nf + npc + vend[jj])
+            succ[nf + last_piece[jj]].append(cx.v0 + vend[jj])
     for vi, v in enumerate(world.vertices):
-        cell = nf + npc + vi
+        cell = cx.v0 + vi
         if v.outgoing in first_piece and 1 in slide[v.outgoing]:
             succ[cell].append(nf + first_piece[v.outgoing])
         if v.incoming in last_piece and -1 in slide[v.incoming]:
             succ[cell].append(nf + last_piece[v.incoming])
 
-    _link_tracks(tracks, succ, nf, npc, t0, l0, vkey, piece_edge, pa2, pb2, slide, g)
 
-    # vertices <-> faces through the face's sector at the vertex
-    vxs = np.array(sorted({k[0] for k in vkey}), dtype=np.int64)
-    cand = np.flatnonzero(np.isin(ik0[:, 0], vxs))
-    # previous segment of each segment within its ring (cyclic)
-    ring_first = np.r_[0, np.flatnonzero(seg_ring[1:] != seg_ring[:-1]) + 1]
-    ring_last = np.r_[ring_first[1:] - 1, len(seg_ring) - 1]
-    prev = np.arange(len(seg_ring)) - 1
-    prev[ring_first] = ring_last
+def _link_vertex_sectors(cx: _Cells, succ: list[list[int]]) -> None:
+    """Vertices <-> faces through the face's sector at the vertex: a vertex leaves into the
+    faces whose sector meets K, a face moves onto the vertex when its sector meets -K."""
+    s, g, u, gtheta = cx.sides, cx.fr.g, cx.fr.u, cx.fr.gtheta
+    vxs = np.array(sorted({k[0] for k in cx.vkey}), dtype=np.int64)
+    cand = np.flatnonzero(np.isin(s.key0[:, 0], vxs))
     lo, hi = u - gtheta, u + gtheta
     for sidx in cand:
-        vi = vkey.get((int(ik0[sidx, 0]), int(ik0[sidx, 1])))
+        vi = cx.vkey.get((int(s.key0[sidx, 0]), int(s.key0[sidx, 1])))
         if vi is None:
             continue
-        w = p0[sidx]
-        q = p1[sidx]
-        pprev = p0[prev[sidx]]
-        a_ang = math.atan2(pprev[1] - w[1], pprev[0] - w[0])
-        b_ang = math.atan2(q[1] - w[1], q[0] - w[0])
-        if face_left[seg_ring[sidx]]:
-            st, width = b_ang, (a_ang - b_ang) % (2 * math.pi)
-        else:
-            st, width = a_ang, (b_ang - a_ang) % (2 * math.pi)
-        f = int(seg_face[sidx])
-        cell = nf + npc + vi
-        eps = 1e-7 + 8.0 * g / max(min(seglen[sidx], seglen[prev[sidx]]), 1e-300)
+        st, width = _face_sector(s, sidx)
+        f = int(s.face[sidx])
+        cell = cx.v0 + vi
+        eps = 1e-7 + 8.0 * g / max(min(s.length[sidx], s.length[s.prev[sidx]]), 1e-300)
         if _sector_meets(st, width, lo, hi, eps):
             succ[cell].append(f)
         if _sector_meets(st, width, lo + math.pi, hi + math.pi, eps):
             succ[f].append(cell)
 
-    # labels
-    goal_mask = np.zeros(ncell, bool)
-    goal_mask[sink] = True
-    start_mask = np.zeros(ncell, bool)
-    if not goal_poly_geom.is_empty and nf:
-        goal_mask[:nf] = shapely.intersects_xy(goal_poly_geom, rx, ry)
-    gl_buf = goal_lines_geom.buffer(10 * tol) if not goal_lines_geom.is_empty else EMPTY
-    gp_buf = goal_poly_geom.buffer(10 * tol) if not goal_poly_geom.is_empty else EMPTY
-    if npc:
-        if not gl_buf.is_empty:
-            goal_mask[nf:nf + npc] |= shapely.intersects_xy(gl_buf, pm[:, 0], pm[:, 1])
-        if not gp_buf.is_empty:
-            goal_mask[nf:nf + npc] |= shapely.intersects_xy(gp_buf, pm[:, 0], pm[:, 1])
-    vp = np.array([v.point for v in world.vertices], dtype=float).reshape(-1, 2)
-    if nv:
-        for buf in (gl_buf, gp_buf):
-            if not buf.is_empty:
-                goal_mask[nf + npc:t0] |= shapely.intersects_xy(buf, vp[:, 0], vp[:, 1])
-        for p in gpoints:
-            goal_mask[nf + npc:t0] |= np.hypot(vp[:, 0] - p.x, vp[:, 1] - p.y) <= 10 * tol
 
-    if spolys and nf:
-        sp = shapely.union_all(spolys)
-        start_mask[:nf] = shapely.intersects_xy(sp, rx, ry)
-        spb = sp.buffer(10 * tol)
-        if npc:
-            start_mask[nf:nf + npc] |= shapely.intersects_xy(spb, pm[:, 0], pm[:, 1])
-        if nv:
-            start_mask[nf + npc:t0] |= shapely.intersects_xy(spb, vp[:, 0], vp[:, 1])
-    if slines:
-        sb_ = start_lines_geom.buffer(10 * tol)
-        if npc:
-            start_mask[nf:nf + npc] |= shapely.intersects_xy(sb_, pm[:, 0], pm[:, 1])
-        if nv:
-            start_mask[nf + npc:t0] |= shapely.intersects_xy(sb_, vp[:, 0], vp[:, 1])
-        # start segments inside free space: the faces they move into
-        for occ in np.flatnonzero(on_start_line & (counts[seg_id] == 2)):
-            if enters[occ]:
-                start_mask[int(seg_face[occ])] = True
-    extra_start_points = []
-    for p in spoints:
-        hit = False
-        if nv:
-            close = np.flatnonzero(np.hypot(vp[:, 0] - p.x, vp[:, 1] - p.y) <= 10 * tol)
-            for vi in close:
-                start_mask[nf + npc + vi] = True
-                hit = True
-        if not hit:
-            extra_start_points.append(p)
-    if extra_start_points:
-        # points off the vertices: the cells (pieces, or faces in the cone K) they start in
-        for p in extra_start_points:
-            _mark_point_start(p, u, gtheta, nf, pieces, faces, start_mask, p0, p1, seg_face,
-                              face_left, seg_ring, g, tol)
+def _face_sector(s: _Sides, sidx: int) -> tuple[float, float]:
+    """The open sector of side `sidx`'s face at the side's first point, between the side and
+    the ring's previous side: (start angle, CCW width)."""
+    w, q, pprev = s.p0[sidx], s.p1[sidx], s.p0[s.prev[sidx]]
+    a_ang = math.atan2(pprev[1] - w[1], pprev[0] - w[0])
+    b_ang = math.atan2(q[1] - w[1], q[0] - w[0])
+    if s.face_left[s.ring[sidx]]:
+        return b_ang, (a_ang - b_ang) % (2 * math.pi)
+    return a_ang, (b_ang - a_ang) % (2 * math.pi)
 
-    if len(tracks.lines):
-        _label_tracks(tracks, t0, l0, goal_mask, start_mask, goal_poly_geom, gl_buf, gp_buf,
-                      gpoints, (spolys, slines, spoints), tol)
 
-    stick = np.zeros(ncell, bool)
-    for k, (jj, _) in enumerate(pieces):
-        stick[nf + k] = sticking_edge[jj]
-    for vi, v in enumerate(world.vertices):
-        stick[nf + npc + vi] = mech.can_stick_at_vertex(world, v, u, theta, alpha)
-    stick[l0:sink] = sticking_edge[tracks.landing_edge]
-    bad = stick & ~goal_mask
+def _sector_meets(start, width, lo, hi, eps=1e-9):
+    """Does the open CCW sector (start, start + width) meet the closed arc [lo, hi]?
 
-    info = {"rays": n_rays, "ray_rounds": rounds, "segments": len(noded_parts), "faces": nf,
-            "pieces": npc}
-    if degenerate:
-        info["tracks"] = len(tracks.lines)
-    return Arrangement(world, u, list(faces), pieces, nv, succ, goal_mask, start_mask, bad,
-                       stick, n_rays, info, tracks.lines, tracks.landings)
+    A proper arc must overlap it by more than `eps` (sides along cast rays are exactly extreme
+    directions, rounded by up to eps); a single direction (lo == hi, a degenerate cone) must
+    lie inside it by more than eps: along a side it runs on the side's track, not in the face."""
+    two_pi = 2 * math.pi
+    a = (lo - start) % two_pi
+    span = hi - lo
+    if span <= 0.0:
+        return eps < a < width - eps
+    return a < width - eps or a + span > two_pi + eps
 
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 # --------------------------------------------------------------------------------------------
 # Tracks: the one-dimensional cells of a degenerate cone (theta = 0)
@@ -672,7 +798,6 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
 # cells of their own. A track leads to the next track along the same line, to the world vertex
 # or the edge point (a landing) at its end; a vertex whose free sector contains u leaves along
 # its own track; a landing sticks or slides into the edge piece on its slide side.
-
 
 @dataclass
 class _Tracks:
@@ -690,8 +815,10 @@ class _Tracks:
         z = np.zeros((0, 2))
         return _Tracks([], [], [], z, z, [], [], np.zeros(0, dtype=np.int64))
 
-
-def _find_tracks(noded, free, u, g, edge_tree, vkey) -> _Tracks:
+def _find_tracks(noded, fr: _Frame, edge_tree, vkey) -> _Tracks:
+    """The tracks (noded segments along u inside free space, oriented along u) and the
+    landings at their downstream ends that are neither a track's start nor a vertex."""
+    free, u, g = fr.free, fr.u, fr.g
     coords, part = shapely.get_coordinates(shapely.get_parts(noded), return_index=True)
     same = np.flatnonzero(part[:-1] == part[1:])
     a, b = coords[same], coords[same + 1]
@@ -726,8 +853,8 @@ def _find_tracks(noded, free, u, g, edge_tree, vkey) -> _Tracks:
     lines = [LineString([p, q]) for p, q in zip(a, b, strict=True)]
     return _Tracks(lines, up, down, a, mid, landings, land_key, edge)
 
-
-def _link_tracks(tr: _Tracks, succ, nf, npc, t0, l0, vkey, piece_edge, pa2, pb2, slide, g):
+def _link_tracks(cx: _Cells, succ: list[list[int]]) -> None:
+    tr, nf, t0, l0, vkey, g = cx.tracks, cx.nf, cx.t0, cx.l0, cx.vkey, cx.fr.g
     if not tr.lines:
         return
     starting: dict[tuple[int, int], list[int]] = {}
@@ -735,14 +862,15 @@ def _link_tracks(tr: _Tracks, succ, nf, npc, t0, l0, vkey, piece_edge, pa2, pb2,
         starting.setdefault(k, []).append(t0 + i)
     landing = {k: l0 + i for i, k in enumerate(tr.landing_key)}
     for i, k in enumerate(tr.down):
-        nxt = starting.get(k) or ([nf + npc + vkey[k]] if k in vkey else [landing[k]])
+        nxt = starting.get(k) or ([cx.v0 + vkey[k]] if k in vkey else [landing[k]])
         succ[t0 + i].extend(nxt)
     for k, vi in vkey.items():
-        succ[nf + npc + vi].extend(starting.get(k, ()))
-    a_key = {(int(e), tuple(k)): nf + i for i, (e, k) in
-             enumerate(zip(piece_edge, np.rint(pa2 / g).astype(np.int64).tolist(), strict=True))}
-    b_key = {(int(e), tuple(k)): nf + i for i, (e, k) in
-             enumerate(zip(piece_edge, np.rint(pb2 / g).astype(np.int64).tolist(), strict=True))}
+        succ[cx.v0 + vi].extend(starting.get(k, ()))
+    piece_edge, slide = cx.pieces.edge, cx.fr.slide
+    a_key = {(int(e), tuple(k)): nf + i for i, (e, k) in enumerate(
+        zip(piece_edge, np.rint(cx.pieces.a / g).astype(np.int64).tolist(), strict=True))}
+    b_key = {(int(e), tuple(k)): nf + i for i, (e, k) in enumerate(
+        zip(piece_edge, np.rint(cx.pieces.b / g).astype(np.int64).tolist(), strict=True))}
     for i, (k, e) in enumerate(zip(tr.landing_key, tr.landing_edge.tolist(), strict=True)):
         if 1 in slide[e] and (e, k) in a_key:
             succ[l0 + i].append(a_key[(e, k)])
@@ -750,22 +878,22 @@ def _link_tracks(tr: _Tracks, succ, nf, npc, t0, l0, vkey, piece_edge, pa2, pb2,
             succ[l0 + i].append(b_key[(e, k)])
 
 
-def _label_tracks(tr: _Tracks, t0, l0, goal_mask, start_mask, goal_poly, gl_buf, gp_buf,
-                  gpoints, start_parts, tol):
+def _label_tracks(cx: _Cells, sets: _Sets, goal_mask: np.ndarray,
+                  start_mask: np.ndarray) -> None:
     """Goal and start labels of the tracks (by their midpoints; a track also starts where its
     upstream end lies in the start set) and of the landings."""
+    tr, t0, l0, tol = cx.tracks, cx.t0, cx.l0, cx.fr.tol
     nt, nl = len(tr.lines), len(tr.landings)
     mx, my = tr.mid_xy[:, 0], tr.mid_xy[:, 1]
     lxy = np.array([(p.x, p.y) for p in tr.landings]).reshape(-1, 2)
-    if not goal_poly.is_empty:
-        goal_mask[t0:t0 + nt] |= shapely.intersects_xy(goal_poly, mx, my)
-    for buf in (gl_buf, gp_buf):
+    if not sets.goal_region.is_empty:
+        goal_mask[t0:t0 + nt] |= shapely.intersects_xy(sets.goal_region, mx, my)
+    for buf in (sets.goal_line_zone, sets.goal_region_zone):
         if not buf.is_empty and nl:
             goal_mask[l0:l0 + nl] |= shapely.intersects_xy(buf, lxy[:, 0], lxy[:, 1])
-    for p in gpoints:
+    for p in sets.gpoints:
         goal_mask[l0:l0 + nl] |= np.hypot(lxy[:, 0] - p.x, lxy[:, 1] - p.y) <= 10 * tol
-    spolys, slines, spoints = start_parts
-    parts = [*spolys, *slines, *spoints]
+    parts = [*sets.spolys, *sets.slines, *sets.spoints]
     if not parts:
         return
     sbuf = shapely.union_all(parts).buffer(10 * tol)
@@ -775,36 +903,96 @@ def _label_tracks(tr: _Tracks, t0, l0, goal_mask, start_mask, goal_poly, gl_buf,
         start_mask[l0:l0 + nl] |= shapely.intersects_xy(sbuf, lxy[:, 0], lxy[:, 1])
 
 
-def _mark_point_start(p, u, theta, nf, pieces, faces, start_mask, p0, p1, seg_face, face_left,
-                      seg_ring, g, tol):
+# --------------------------------------------------------------------------------------------
+# Labels: goal, start and sticking cells
+
+
+def _goal_cells(cx: _Cells, sets: _Sets) -> np.ndarray:
+    """Goal cells: faces in a goal region, pieces and vertices within 10 tol of a goal, and
+    the sink."""
+    nf, npc, tol = cx.nf, cx.npc, cx.fr.tol
+    goal_mask = np.zeros(cx.ncell, bool)
+    goal_mask[cx.sink] = True
+    if not sets.goal_region.is_empty and nf:
+        goal_mask[:nf] = shapely.intersects_xy(sets.goal_region, cx.rx, cx.ry)
+    bufs = (sets.goal_line_zone, sets.goal_region_zone)
+    pm = cx.pieces.mid
+    if npc:
+        for buf in bufs:
+            if not buf.is_empty:
+                goal_mask[nf:nf + npc] |= shapely.intersects_xy(buf, pm[:, 0], pm[:, 1])
+    vp = cx.vertex_xy
+    if cx.nv:
+        for buf in bufs:
+            if not buf.is_empty:
+                goal_mask[cx.v0:cx.t0] |= shapely.intersects_xy(buf, vp[:, 0], vp[:, 1])
+        for p in sets.gpoints:
+            goal_mask[cx.v0:cx.t0] |= np.hypot(vp[:, 0] - p.x, vp[:, 1] - p.y) <= 10 * tol
+    return goal_mask
+
+
+def _start_cells(cx: _Cells, sets: _Sets) -> np.ndarray:
+    """Start cells: faces in a start region, pieces and vertices within 10 tol of the start
+    set, faces a start segment in free space moves into, and the cells of start points."""
+    nf, npc, tol, s = cx.nf, cx.npc, cx.fr.tol, cx.sides
+    start_mask = np.zeros(cx.ncell, bool)
+    pm, vp = cx.pieces.mid, cx.vertex_xy
+    zones = []
+    if sets.spolys and nf:
+        sp = shapely.union_all(sets.spolys)
+        start_mask[:nf] = shapely.intersects_xy(sp, cx.rx, cx.ry)
+        zones.append(sp.buffer(10 * tol))
+    if sets.slines:
+        zones.append(sets.start_line_zone)
+        # start segments inside free space: the faces they move into
+        for occ in np.flatnonzero(s.on_start_line & (s.counts[s.seg_id] == 2)):
+            if s.enters[occ]:
+                start_mask[int(s.face[occ])] = True
+    for zone in zones:
+        if npc:
+            start_mask[nf:nf + npc] |= shapely.intersects_xy(zone, pm[:, 0], pm[:, 1])
+        if cx.nv:
+            start_mask[cx.v0:cx.t0] |= shapely.intersects_xy(zone, vp[:, 0], vp[:, 1])
+    for p in sets.spoints:
+        close = np.flatnonzero(np.hypot(vp[:, 0] - p.x, vp[:, 1] - p.y) <= 10 * tol) \
+            if cx.nv else ()
+        for vi in close:
+            start_mask[cx.v0 + vi] = True
+        if not len(close):
+            # a point off the vertices: the cells (pieces, or faces in the cone K) it starts in
+            _mark_point_start(p, cx, start_mask)
+    return start_mask
+
+
+def _mark_point_start(p: Point, cx: _Cells, start_mask: np.ndarray) -> None:
     """A start point that is not a world vertex: it lies on an edge piece, or is a node of the
     arrangement (its own rays start there) from which it enters the faces whose sector meets K."""
-    for k, (_, pc) in enumerate(pieces):
-        if pc.distance(p) <= 10 * tol:
-            start_mask[nf + k] = True
-    key = np.rint(np.array([p.x, p.y]) / g).astype(np.int64)
-    ik0 = np.rint(p0 / g).astype(np.int64)
-    at = np.flatnonzero(np.all(ik0 == key, axis=1))
+    fr, s = cx.fr, cx.sides
+    for k, pc in enumerate(cx.pieces.lines):
+        if pc.distance(p) <= 10 * fr.tol:
+            start_mask[cx.nf + k] = True
+    key = np.rint(np.array([p.x, p.y]) / fr.g).astype(np.int64)
+    at = np.flatnonzero(np.all(s.key0 == key, axis=1))
     if len(at) == 0:
-        if theta == 0.0:
+        if fr.degenerate:
             return  # a point inside a face moves along its own track only (a degenerate cone)
-        for fi, f in enumerate(faces):
+        for fi, f in enumerate(cx.faces):
             if f.covers(p):
                 start_mask[fi] = True
         return
-    w = p0[at[0]]
     for sidx in at:
-        # previous point of the ring
-        r = seg_ring[sidx]
-        ridx = np.flatnonzero(seg_ring == r)
-        pos = int(np.flatnonzero(ridx == sidx)[0])
-        pprev = p0[ridx[pos - 1]]
-        q = p1[sidx]
-        a_ang = math.atan2(pprev[1] - w[1], pprev[0] - w[0])
-        b_ang = math.atan2(q[1] - w[1], q[0] - w[0])
-        if face_left[r]:
-            st, width = b_ang, (a_ang - b_ang) % (2 * math.pi)
-        else:
-            st, width = a_ang, (b_ang - a_ang) % (2 * math.pi)
-        if _sector_meets(st, width, u - theta, u + theta):
-            start_mask[int(seg_face[sidx])] = True
+        st, width = _face_sector(s, sidx)
+        if _sector_meets(st, width, fr.u - fr.gtheta, fr.u + fr.gtheta):
+            start_mask[int(s.face[sidx])] = True
+
+
+def _sticking_cells(cx: _Cells) -> np.ndarray:
+    """Cells where sticking is possible (goal or not): pieces and landings on sticking edges,
+    sticking vertices."""
+    fr = cx.fr
+    stick = np.zeros(cx.ncell, bool)
+    stick[cx.nf:cx.v0] = fr.sticking[cx.pieces.edge]
+    for vi, v in enumerate(fr.world.vertices):
+        stick[cx.v0 + vi] = mech.can_stick_at_vertex(fr.world, v, fr.u, fr.theta, fr.alpha)
+    stick[cx.l0:cx.sink] = fr.sticking[cx.tracks.landing_edge]
+    return stick

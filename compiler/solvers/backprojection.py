@@ -25,13 +25,13 @@ from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime.world import World
 
-# MAX_RAY_ROUNDS, ArrangementTooLarge, build_arrangement, grid_size and split_geometry are
-# re-exported: callers outside the solvers import them from here.
+# MAX_RAY_ROUNDS, ArrangementTooLarge, build_arrangement and split_geometry are re-exported:
+# callers outside the solvers import them from here.
 from .arrangement import MAX_RAY_ROUNDS, ArrangementTooLarge, build_arrangement
-from .geometry import EMPTY, assemble, grid_size, split_geometry
+from .geometry import EMPTY, assemble, split_geometry
 
 __all__ = ["MAX_RAY_ROUNDS", "ArrangementTooLarge", "Backprojection", "build_arrangement",
-           "grid_size", "split_geometry", "strong_backprojection"]
+           "split_geometry", "strong_backprojection"]
 
 
 @dataclass(frozen=True)
