@@ -618,11 +618,11 @@ def _edge_pieces(world: World, sides: _Sides, g: float) -> tuple[_Pieces, shapel
     return pieces, tree
 
 
-@dataclass(frozen=True)
+@dataclass
 class _Cells:
     """The arrangement's cells before they are linked and labelled, and their numbering: faces
     from 0, pieces from `nf`, vertices from `v0`, tracks from `t0`, landings from `l0`, then
-    the goal `sink`."""
+    the goal `sink` (`ncell` cells)."""
 
     fr: _Frame
     faces: np.ndarray
@@ -632,42 +632,25 @@ class _Cells:
     pieces: _Pieces
     vkey: dict[tuple[int, int], int]  # grid key of each free-space vertex -> its index
     tracks: _Tracks
+    vertex_xy: np.ndarray = field(init=False)
+    nf: int = field(init=False)
+    npc: int = field(init=False)
+    nv: int = field(init=False)
+    v0: int = field(init=False)
+    t0: int = field(init=False)
+    l0: int = field(init=False)
+    sink: int = field(init=False)
+    ncell: int = field(init=False)
 
-    @property
-    def nf(self) -> int:
-        return len(self.faces)
-
-    @property
-    def npc(self) -> int:
-        return len(self.pieces.side)
-
-    @property
-    def nv(self) -> int:
-        return len(self.fr.world.vertices)
-
-    @property
-    def v0(self) -> int:
-        return self.nf + self.npc
-
-    @property
-    def t0(self) -> int:
-        return self.v0 + self.nv
-
-    @property
-    def l0(self) -> int:
-        return self.t0 + len(self.tracks.lines)
-
-    @property
-    def sink(self) -> int:
-        return self.l0 + len(self.tracks.landing_edge)
-
-    @property
-    def ncell(self) -> int:
-        return self.sink + 1
-
-    @property
-    def vertex_xy(self) -> np.ndarray:
-        return np.array([v.point for v in self.fr.world.vertices], dtype=float).reshape(-1, 2)
+    def __post_init__(self):
+        vertices = self.fr.world.vertices
+        self.vertex_xy = np.array([v.point for v in vertices], dtype=float).reshape(-1, 2)
+        self.nf, self.npc, self.nv = len(self.faces), len(self.pieces.side), len(vertices)
+        self.v0 = self.nf + self.npc
+        self.t0 = self.v0 + self.nv
+        self.l0 = self.t0 + len(self.tracks.lines)
+        self.sink = self.l0 + len(self.tracks.landing_edge)
+        self.ncell = self.sink + 1
 
 
 # --------------------------------------------------------------------------------------------
@@ -676,7 +659,7 @@ class _Cells:
 
 def _link_faces(cx: _Cells, succ: list[list[int]]) -> None:
     """Face -> face across shared segments (or into the goal sink across a goal line)."""
-    s = cx.sides
+    s, sink = cx.sides, cx.sink
     order = np.argsort(s.seg_id, kind="stable")
     sid_sorted = s.seg_id[order]
     pair_pos = np.flatnonzero((sid_sorted[:-1] == sid_sorted[1:]))
@@ -687,9 +670,9 @@ def _link_faces(cx: _Cells, succ: list[list[int]]) -> None:
         fa, fb = int(s.face[a_]), int(s.face[b_])
         if s.on_goal_line[a_]:
             if s.exits[a_]:
-                succ[fa].append(cx.sink)
+                succ[fa].append(sink)
             if s.exits[b_]:
-                succ[fb].append(cx.sink)
+                succ[fb].append(sink)
             continue
         if s.exits[a_]:
             succ[fa].append(fb)
@@ -700,13 +683,14 @@ def _link_faces(cx: _Cells, succ: list[list[int]]) -> None:
 def _link_pieces(cx: _Cells, succ: list[list[int]]) -> None:
     """Face <-> its edge pieces (pushing in, breaking contact); pieces slide to the next piece
     along their edge and to the vertex at its end; vertices slide off onto their pieces."""
-    fr, pc, nf, npc = cx.fr, cx.pieces, cx.nf, cx.npc
+    fr, pc, nf, npc, v0 = cx.fr, cx.pieces, cx.nf, cx.npc, cx.v0
+    side_face, side_exits = cx.sides.face, cx.sides.exits
     for k in range(npc):
         jj = int(pc.edge[k])
         occ = pc.side[k]
         cell = nf + k
-        f = int(cx.sides.face[occ])
-        if cx.sides.exits[occ]:
+        f = int(side_face[occ])
+        if side_exits[occ]:
             succ[f].append(cell)
         if fr.breaks[jj]:
             succ[cell].append(f)
@@ -731,11 +715,11 @@ def _link_pieces(cx: _Cells, succ: list[list[int]]) -> None:
             last_piece[jj] = int(k)
     for jj in range(len(world.edges)):
         if jj in first_piece and -1 in slide[jj] and jj in vstart:
-            succ[nf + first_piece[jj]].append(cx.v0 + vstart[jj])
+            succ[nf + first_piece[jj]].append(v0 + vstart[jj])
         if jj in last_piece and 1 in slide[jj] and jj in vend:
-            succ[nf + last_piece[jj]].append(cx.v0 + vend[jj])
+            succ[nf + last_piece[jj]].append(v0 + vend[jj])
     for vi, v in enumerate(world.vertices):
-        cell = cx.v0 + vi
+        cell = v0 + vi
         if v.outgoing in first_piece and 1 in slide[v.outgoing]:
             succ[cell].append(nf + first_piece[v.outgoing])
         if v.incoming in last_piece and -1 in slide[v.incoming]:
@@ -745,7 +729,7 @@ def _link_pieces(cx: _Cells, succ: list[list[int]]) -> None:
 def _link_vertex_sectors(cx: _Cells, succ: list[list[int]]) -> None:
     """Vertices <-> faces through the face's sector at the vertex: a vertex leaves into the
     faces whose sector meets K, a face moves onto the vertex when its sector meets -K."""
-    s, g, u, gtheta = cx.sides, cx.fr.g, cx.fr.u, cx.fr.gtheta
+    s, g, u, gtheta, v0 = cx.sides, cx.fr.g, cx.fr.u, cx.fr.gtheta, cx.v0
     vxs = np.array(sorted({k[0] for k in cx.vkey}), dtype=np.int64)
     cand = np.flatnonzero(np.isin(s.key0[:, 0], vxs))
     lo, hi = u - gtheta, u + gtheta
@@ -755,7 +739,7 @@ def _link_vertex_sectors(cx: _Cells, succ: list[list[int]]) -> None:
             continue
         st, width = _face_sector(s, sidx)
         f = int(s.face[sidx])
-        cell = cx.v0 + vi
+        cell = v0 + vi
         eps = 1e-7 + 8.0 * g / max(min(s.length[sidx], s.length[s.prev[sidx]]), 1e-300)
         if _sector_meets(st, width, lo, hi, eps):
             succ[cell].append(f)
@@ -854,7 +838,7 @@ def _find_tracks(noded, fr: _Frame, edge_tree, vkey) -> _Tracks:
     return _Tracks(lines, up, down, a, mid, landings, land_key, edge)
 
 def _link_tracks(cx: _Cells, succ: list[list[int]]) -> None:
-    tr, nf, t0, l0, vkey, g = cx.tracks, cx.nf, cx.t0, cx.l0, cx.vkey, cx.fr.g
+    tr, nf, v0, t0, l0, vkey, g = cx.tracks, cx.nf, cx.v0, cx.t0, cx.l0, cx.vkey, cx.fr.g
     if not tr.lines:
         return
     starting: dict[tuple[int, int], list[int]] = {}
@@ -862,10 +846,10 @@ def _link_tracks(cx: _Cells, succ: list[list[int]]) -> None:
         starting.setdefault(k, []).append(t0 + i)
     landing = {k: l0 + i for i, k in enumerate(tr.landing_key)}
     for i, k in enumerate(tr.down):
-        nxt = starting.get(k) or ([cx.v0 + vkey[k]] if k in vkey else [landing[k]])
+        nxt = starting.get(k) or ([v0 + vkey[k]] if k in vkey else [landing[k]])
         succ[t0 + i].extend(nxt)
     for k, vi in vkey.items():
-        succ[cx.v0 + vi].extend(starting.get(k, ()))
+        succ[v0 + vi].extend(starting.get(k, ()))
     piece_edge, slide = cx.pieces.edge, cx.fr.slide
     a_key = {(int(e), tuple(k)): nf + i for i, (e, k) in enumerate(
         zip(piece_edge, np.rint(cx.pieces.a / g).astype(np.int64).tolist(), strict=True))}
