@@ -11,7 +11,8 @@ one command u and the motion graph between them (see docs/preimage.md).
    inside an edge;
 4. faces (`_node`, `_free_faces`): the rays noded with the edges and the goal and start
    boundaries (shapely snap rounding) and polygonized, the faces inside free space kept;
-5. ring segments (`_face_sides`): every side of every face, its motion directions and its twin;
+5. ring segments (`_face_sides`): every side of every face, the directions that cross it and
+   the noded segment it lies on;
 6. edge pieces (`_edge_pieces`): the sides on a free-space edge; for a degenerate cone
    (theta = 0) also tracks and landings (`_find_tracks`);
 7. links (`_link_faces`, `_link_pieces`, `_link_tracks`, `_link_vertex_sectors`): the motions
