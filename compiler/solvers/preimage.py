@@ -35,14 +35,10 @@ from mplan.runtime.program import TERMINATIONS
 from mplan.runtime.world import World
 
 from ..geometry import containment_tolerance
-from .backprojection import (
-    EMPTY,
-    ArrangementTooLarge,
-    grid_size,
-    split_geometry,
-    strong_backprojection,
-)
+from .arrangement import ArrangementTooLarge
+from .backprojection import strong_backprojection
 from .forward import forward_projection
+from .geometry import EMPTY, grid_size, split_geometry
 
 __all__ = ["MoveStep", "NoPlan", "PlanningBudgetExceeded", "ReachPlan", "plan_reach",
            "describe_edge", "sense_trigger", "TERMINATIONS", "MAX_DIRECTIONS",
