@@ -403,9 +403,13 @@ def recover(text: str, path: str) -> tuple[str, list[Diagnostic], frozenset[str]
             break
     else:
         line = current.count("\n", 0, resume) + 1 + (current[resume:resume + 1] == "\n")
+        # where the unread rest begins: never on the line of the last error reported
+        last = diagnostics[-1].span
+        line = min(max(line, last.end_line + 1), current.count("\n") + 1)
+        column = last.end_column if line == last.line else 1  # (the last error on the last line)
         diagnostics.append(Diagnostic(
             "E100", f"more than {MAX_SYNTAX_ERRORS} syntax errors: the rest of the file is not read",
-            _span_at(path, line, 1), hint="fix the errors above first"))
+            _span_at(path, line, column), hint="fix the errors above first"))
         dropped.append((head[0] if head else resume, len(text)))
     cleaned = text
     for a, b in dropped:

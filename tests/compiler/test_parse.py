@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from mplan.compiler.build import build
 from mplan.compiler.fastread import fast_build
 from mplan.compiler.lint import lint_text
-from mplan.compiler.parse import parse_text, parser
+from mplan.compiler.parse import MAX_SYNTAX_ERRORS, parse_text, parser
 
 EXAMPLES = sorted((pathlib.Path(__file__).parents[2] / "examples").glob("*.plan"))
 
@@ -435,3 +435,15 @@ def test_many_syntax_errors_stop_with_a_note_and_the_rest_is_dropped():
                                   f"the file is not read")
     assert syntax[-1].span.line == 3 + MAX_SYNTAX_ERRORS
     assert [d.code for d in diags if d.code != "E100"] == ["W601"]  # `ok` is still checked
+
+
+@pytest.mark.parametrize("broken", [49, 60])
+def test_the_cut_off_note_never_shares_a_place_with_a_syntax_error(broken):
+    # found by benchmarks/fuzz_campaign.py: the 'more than 50 syntax errors' note stood at the
+    # place of the 50th error when that error's statement was where reading would resume
+    text = "units mm\n" + "".join(f"task t{i} {{\n    push p\nerror }}\n" for i in range(broken))
+    text += "task last {\nerror }"
+    syntax = [d for d in lint_text(text, "m.plan").diagnostics if d.code == "E100"]
+    places = [(d.span.line, d.span.column) for d in syntax]
+    assert len(places) == len(set(places)) == MAX_SYNTAX_ERRORS + 1
+    assert syntax[-1].message.startswith(f"more than {MAX_SYNTAX_ERRORS} syntax errors")
