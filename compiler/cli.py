@@ -1,7 +1,8 @@
-"""The `mplan` command: argument parsing, output and exit codes only.
+"""The `mplan` command: the top-level parser, the sub-commands registered from their own
+modules (`commands/`, `render/cli.py`), and the one place an internal failure is caught.
 
-Exit codes: 0 success (warnings allowed), 1 errors in the input (or warnings with --strict,
-or a plan that cannot be made), 2 usage or internal failure.
+Exit codes (`commands/common.py`): 0 success (warnings allowed), 1 errors in the input (or
+warnings with --strict, or a plan that cannot be made), 2 usage or internal failure.
 """
 
 from __future__ import annotations
@@ -9,10 +10,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .diagnostics import render_json, render_text
-from .lint import lint_file, plan_files
+from .commands import backproject_cmd, compile_cmd, lint_cmd, run_cmd
+from .commands.common import EXIT_OK, EXIT_USAGE, say
+from .render import cli as render_cmd
 
-EXIT_OK, EXIT_ERRORS, EXIT_USAGE = 0, 1, 2
+#: In the order `mplan --help` lists them.
+SUBCOMMANDS = (lint_cmd, compile_cmd, run_cmd, backproject_cmd, render_cmd)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -28,51 +31,12 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="on an internal error, show its traceback (default: one line, exit 2)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-
-    lint = sub.add_parser("lint", help="check .plan files and print diagnostics")
-    lint.add_argument("paths", nargs="+", metavar="PATH", help="files or folders (recursing into *.plan)")
-    lint.add_argument("--format", choices=("text", "json"), default="text",
-                      help="text: gcc-style lines with the source and carets (default); "
-                           "json: one array of diagnostics")
-    lint.add_argument("--strict", action="store_true", help="treat warnings as errors (exit 1)")
-    lint.set_defaults(run=cmd_lint)
-
-    _add_later_commands(sub)
+    for module in SUBCOMMANDS:
+        module.register(sub)
     for command in sub.choices.values():  # `mplan compile --debug ...` works as well
         command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                              help="on an internal error, show its traceback")
     return p
-
-
-def _add_later_commands(sub) -> None:
-    """Sub-commands that live in their own modules (compile, run, backproject, render)."""
-    from . import commands
-
-    commands.register(sub)
-
-
-def cmd_lint(args) -> int:
-    files = plan_files(args.paths)
-    if not files:
-        print("mplan: error: no .plan files found", file=sys.stderr)
-        return EXIT_USAGE
-    results = [lint_file(f) for f in files]
-    diags = [d for r in results for d in r.diagnostics]
-    if args.format == "json":
-        print(render_json(diags))
-    elif diags:
-        print(render_text(diags, {r.path: r.source for r in results if r.source is not None}))
-        print()  # the summary stands apart from the last caret or hint line
-    errors = sum(d.count for d in diags if d.is_error)
-    warnings = sum(d.count for d in diags) - errors
-    if args.format == "text":
-        sys.stdout.flush()  # the diagnostics come before the summary, also in `2>&1 | less`
-        print(f"{len(files)} file{'s' * (len(files) != 1)} checked: "
-              f"{errors:,} error{'s' * (errors != 1)}, {warnings:,} warning{'s' * (warnings != 1)}",
-              file=sys.stderr)
-    if errors or (args.strict and warnings):
-        return EXIT_ERRORS
-    return EXIT_OK
 
 
 def _version() -> str:
@@ -90,15 +54,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except KeyboardInterrupt:
-        print("mplan: interrupted", file=sys.stderr)
+        say("interrupted")
         return EXIT_USAGE
     except BrokenPipeError:
         return EXIT_OK
     except Exception as e:  # noqa: BLE001 - an internal failure is one line, never a traceback
         if getattr(args, "debug", False):
             raise
-        print(f"mplan: internal error: {type(e).__name__}: {e} (run with --debug for the "
-              "traceback)", file=sys.stderr)
+        say(f"internal error: {type(e).__name__}: {e} (run with --debug for the traceback)")
         return EXIT_USAGE
 
 

@@ -2,7 +2,8 @@
 
 Exit codes: 0 written; 1 errors in the input (nothing is written) or a task without a plan
 (an SVG is not written; an HTML report is, showing the failure in that task's section);
-2 usage (no such file or task, several tasks for one SVG, unknown output format).
+2 usage (a FILE that cannot be read, no such task, several tasks for one SVG, unknown output
+format).
 """
 
 from __future__ import annotations
@@ -10,9 +11,16 @@ from __future__ import annotations
 import os
 import sys
 
-from ..diagnostics import render_text
+from ..commands.common import (
+    EXIT_ERRORS,
+    EXIT_OK,
+    error,
+    input_problem,
+    print_diagnostics,
+    usage_error,
+)
+from ..outputs import write_atomically
 
-EXIT_OK, EXIT_ERRORS, EXIT_USAGE = 0, 1, 2
 FORMATS = ("svg", "html")
 
 
@@ -27,10 +35,6 @@ def register(sub) -> None:
     r.set_defaults(run=cmd_render)
 
 
-def _error(message: str) -> None:
-    print(f"mplan: error: {message}", file=sys.stderr)
-
-
 def output_format(path: str, given: str | None) -> str | None:
     if given:
         return given
@@ -39,56 +43,59 @@ def output_format(path: str, given: str | None) -> str | None:
 
 
 def cmd_render(args) -> int:
-    from ..commands import write_atomically
-    from ..lint import lint_file
-    from ..pipeline import UnknownTask, compile_file, select_tasks
+    from ..pipeline import UnknownTask, compile_file
 
     fmt = output_format(args.output, args.format)
     if fmt is None:
-        _error(f"cannot tell the format of {args.output!r}: use .svg or .html, or --format")
-        return EXIT_USAGE
-    if not os.path.isfile(args.file):
-        _error(f"no such file: {args.file}")
-        return EXIT_USAGE
-    early = lint_file(args.file)  # cheap: usage errors are reported before any planning
-    if early.plan is not None and not early.errors:
-        try:
-            select_tasks(early.plan, args.task)
-        except UnknownTask as e:
-            _error(str(e))
-            return EXIT_USAGE
-        if fmt == "svg" and args.task is None and len(early.plan.tasks) > 1:
-            names = ", ".join(t.name.text for t in early.plan.tasks)
-            _error(f"{args.file} has {len(early.plan.tasks)} tasks ({names}): choose one with "
-                   f"--task, or write an .html report of all")
-            return EXIT_USAGE
+        return usage_error(f"cannot tell the format of {args.output!r}: use .svg or .html, or --format")
+    problem = input_problem(args.file) or _task_problem(args, fmt)
+    if problem:
+        return usage_error(problem)
     try:
         result = compile_file(args.file, args.task)
     except UnknownTask as e:
-        _error(str(e))
-        return EXIT_USAGE
+        return usage_error(str(e))
     lint = result.lint
-    sources = {lint.path: lint.source} if lint.source else {}
-    if result.diagnostics:
-        print(render_text(result.diagnostics, sources), file=sys.stderr)
+    print_diagnostics(result.diagnostics, lint)
     if lint.errors or lint.plan is None:
         return EXIT_ERRORS
     if not result.ok and (fmt == "svg" or not result.tasks):
         return EXIT_ERRORS
     if not result.tasks:
-        _error(f"{args.file} has no tasks to draw")
+        error(f"{args.file} has no tasks to draw")
         return EXIT_ERRORS
+    write_atomically({args.output: _picture(result, fmt)})
+    print(f"wrote {args.output}", file=sys.stderr)
+    return EXIT_OK if result.ok else EXIT_ERRORS
+
+
+def _task_problem(args, fmt: str) -> str | None:
+    """A task choice that cannot work (lint only: reported before any planning), or None."""
+    from ..lint import lint_file
+    from ..pipeline import UnknownTask, select_tasks
+
+    early = lint_file(args.file)
+    if early.plan is None or early.errors:
+        return None  # the compile reports the diagnostics
+    try:
+        select_tasks(early.plan, args.task)
+    except UnknownTask as e:
+        return str(e)
+    if fmt == "svg" and args.task is None and len(early.plan.tasks) > 1:
+        names = ", ".join(t.name.text for t in early.plan.tasks)
+        return (f"{args.file} has {len(early.plan.tasks)} tasks ({names}): choose one with "
+                f"--task, or write an .html report of all")
+    return None
+
+
+def _picture(result, fmt: str) -> str:
     if fmt == "svg":
         from . import task_svg
 
-        text = task_svg(result.tasks[0], plan=lint.plan)
-    else:
-        from . import report_html
+        return task_svg(result.tasks[0], plan=result.lint.plan)
+    from . import report_html
 
-        text = report_html(result)
-    write_atomically({args.output: text})
-    print(f"wrote {args.output}", file=sys.stderr)
-    return EXIT_OK if result.ok else EXIT_ERRORS
+    return report_html(result)
 
 
 __all__ = ["cmd_render", "output_format", "register"]

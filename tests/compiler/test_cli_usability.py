@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 from shapely import wkt
 
-from mplan.compiler import commands
 from mplan.compiler.cli import _build_parser, main
+from mplan.compiler.commands import backproject_cmd
 
 ROOT = Path(__file__).resolve().parents[2]
 EX = ROOT / "examples"
@@ -73,7 +73,7 @@ def test_every_option_of_every_command_is_described():
 
 @pytest.mark.parametrize("written", ["270", "270deg", "270 deg", " 270.0 deg", "-90"])
 def test_direction_forms(written):
-    assert commands.direction_degrees(written) % 360 == 270
+    assert backproject_cmd.direction_degrees(written) % 360 == 270
 
 
 @pytest.mark.parametrize("written", ["east", "270 rad", "inf", "nan", ""])

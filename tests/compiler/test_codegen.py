@@ -15,7 +15,7 @@ import pytest
 
 from mplan.compiler.cli import main
 from mplan.compiler.codegen import GENERATED_MARKER, render_script
-from mplan.compiler.commands import write_atomically
+from mplan.compiler.outputs import write_atomically
 from mplan.compiler.pipeline import compile_file
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,0 +1,71 @@
+"""What every sub-command shares: exit codes, the one error printer, the one input-file check,
+and compiling the input of `compile` and `run`.
+
+Exit codes: 0 success (warnings allowed), 1 errors in the input (or warnings with --strict,
+or a plan that cannot be made), 2 usage or internal failure.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from ..diagnostics import render_text
+
+EXIT_OK, EXIT_ERRORS, EXIT_USAGE = 0, 1, 2
+
+
+def say(message: str) -> None:
+    """Print one line from mplan itself (not a diagnostic of the input) to stderr."""
+    print(f"mplan: {message}", file=sys.stderr)
+
+
+def error(message: str) -> None:
+    say(f"error: {message}")
+
+
+def usage_error(message: str) -> int:
+    error(message)
+    return EXIT_USAGE
+
+
+def input_problem(path: str) -> str | None:
+    """Why the input FILE cannot be read, or None."""
+    return None if os.path.isfile(path) else f"no such file: {path}"
+
+
+def print_diagnostics(diags, lint) -> None:
+    """The diagnostics of one linted file, gcc style with its source lines, on stderr."""
+    if diags:
+        print(render_text(diags, {lint.path: lint.source} if lint.source else {}), file=sys.stderr)
+
+
+def compile_and_report(args):
+    """Compile `args.file` (only `args.task` if given) and print its diagnostics.
+
+    Returns (the CompileResult, or None after a usage error; the exit code so far)."""
+    from ..pipeline import UnknownTask, compile_file
+
+    problem = input_problem(args.file)
+    if problem:
+        return None, usage_error(problem)
+    try:
+        result = compile_file(args.file, args.task)
+    except UnknownTask as e:
+        return None, usage_error(str(e))
+    print_diagnostics(result.diagnostics, result.lint)
+    if not result.ok:
+        return result, EXIT_ERRORS
+    if not result.tasks:
+        say(f"{args.file} declares no task: nothing to do")
+    return result, EXIT_OK
+
+
+def failed_task_names(result, task: str | None) -> list[str]:
+    """The selected tasks of a linted-clean file that got no plan."""
+    from ..pipeline import select_tasks
+
+    if result.lint.plan is None or result.lint.errors:
+        return []
+    planned = {t.name for t in result.tasks}
+    return [t.name.text for t in select_tasks(result.lint.plan, task) if t.name.text not in planned]

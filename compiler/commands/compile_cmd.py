@@ -1,0 +1,140 @@
+"""`mplan compile FILE`: check the destinations, plan, verify, then write every output or none.
+
+Scripts go to `DIR/<task>.py` (default `build/`); `--emit json` writes the plan document to
+`-o OUT`, or to stdout by default or for `-o -`. `-k` writes the outputs of the tasks that
+planned even if others did not (exit 1).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from ..outputs import (
+    file_problem,
+    folder_problem,
+    generated_by_mplan,
+    script_problem,
+    write_atomically,
+)
+from .common import (
+    EXIT_ERRORS,
+    EXIT_OK,
+    compile_and_report,
+    error,
+    failed_task_names,
+    say,
+    usage_error,
+)
+
+
+def register(sub) -> None:
+    c = sub.add_parser("compile", help="plan, verify and emit runnable scripts (or JSON)")
+    c.add_argument("file", metavar="FILE", help="the .plan file")
+    c.add_argument("--task", metavar="NAME", help="only this task (default: every task)")
+    c.add_argument("--emit", choices=("script", "json"), default="script",
+                   help="script: one Python file per task in DIR; json: the plan document")
+    c.add_argument("-o", "--output", metavar="OUT",
+                   help="script: the folder (default build/); json: the file (default or '-': stdout)")
+    c.add_argument("-k", "--keep-going", action="store_true",
+                   help="write the output of the tasks that planned even if others did not (exit 1)")
+    c.add_argument("--force", action="store_true",
+                   help="overwrite DIR/<task>.py even if mplan did not write it")
+    c.set_defaults(run=cmd_compile)
+
+
+def cmd_compile(args) -> int:
+    """Check the destinations, plan, then write every output or none (`-k`: those that planned)."""
+    problem = _destination_problem(args)
+    if problem:
+        return usage_error(problem)
+    result, code = compile_and_report(args)
+    if result is None or (code != EXIT_OK and (result.lint.errors or result.lint.plan is None)):
+        return code
+    failed = failed_task_names(result, args.task)
+    if failed and not args.keep_going:
+        stale = _stale_outputs(args, failed + [t.name for t in result.tasks])
+        _report_unwritten(failed, stale, keep_going=False)
+        return EXIT_ERRORS
+    files = _output_files(args, result)
+    try:
+        write_atomically(files)
+    except OSError as e:
+        return usage_error(f"nothing written: {e}")
+    if args.emit == "json" and not files:
+        from ..codegen import plan_json
+
+        sys.stdout.write(plan_json(result))
+    for path in files:
+        print(f"wrote {path}", file=sys.stderr)
+    if failed:
+        _report_unwritten(failed, _stale_outputs(args, failed) if args.emit == "script" else [],
+                          keep_going=True)
+        return EXIT_ERRORS
+    return EXIT_OK
+
+
+def _script_folder(args) -> str:
+    return args.output or "build"
+
+
+def _output_files(args, result) -> dict[str, str]:
+    """What to write, path -> text: the plan document, or one script per planned task
+    (nothing for JSON on stdout)."""
+    from ..codegen import plan_json, render_script
+
+    if args.emit == "json":
+        return {} if args.output in (None, "-") else {args.output: plan_json(result)}
+    folder = _script_folder(args)
+    return {os.path.join(folder, f"{t.name}.py"): render_script(t, args.file) for t in result.tasks}
+
+
+def _destination_problem(args) -> str | None:
+    """Why the output cannot be written, checked before any planning, or None."""
+    if args.emit == "json":
+        return None if args.output in (None, "-") else file_problem(args.output)
+    folder = _script_folder(args)
+    problem = folder_problem(folder)
+    if problem:
+        return problem
+    for name in _selected_task_names(args.file, args.task) or ():
+        problem = script_problem(os.path.join(folder, f"{name}.py"), args.force)
+        if problem:
+            return problem
+    return None
+
+
+def _selected_task_names(path: str, task: str | None) -> list[str] | None:
+    """The names of the tasks a compile would plan (lint only), or None if lint cannot tell
+    (an unreadable FILE among them: its usage error comes from `compile_and_report`)."""
+    from ..lint import lint_file
+    from ..pipeline import UnknownTask, select_tasks
+
+    lint = lint_file(path)
+    if lint.errors or lint.plan is None:
+        return None
+    try:
+        return [t.name.text for t in select_tasks(lint.plan, task)]
+    except UnknownTask:
+        return None
+
+
+def _stale_outputs(args, names) -> list[str]:
+    """Outputs of an earlier compile for these tasks that this one leaves as they were."""
+    if args.emit == "json":
+        out = args.output
+        return [out] if out not in (None, "-") and os.path.isfile(out) else []
+    folder = _script_folder(args)
+    paths = [os.path.join(folder, f"{n}.py") for n in names]
+    return [p for p in paths if os.path.isfile(p) and generated_by_mplan(p)]
+
+
+def _report_unwritten(failed: list[str], stale: list[str], *, keep_going: bool) -> None:
+    names = ", ".join(failed)
+    if keep_going:
+        error(f"{len(failed)} task(s) did not plan and got no output: {names}")
+    else:
+        error(f"nothing written: {len(failed)} task(s) did not plan: {names} "
+              "(-k writes the tasks that did)")
+    if stale:
+        say(f"note: left from an earlier compile, now stale: {', '.join(stale)}")

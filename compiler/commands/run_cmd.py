@@ -1,0 +1,113 @@
+"""`mplan run FILE`: compile in memory and execute each task in the simulator, one summary
+line per task (a progress bar on stderr only when it is a terminal)."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from mplan.runtime.scripting import NATURES, positive_count, seed_number
+
+from .common import EXIT_ERRORS, EXIT_OK, compile_and_report, error, failed_task_names
+
+
+def register(sub) -> None:
+    r = sub.add_parser("run", help="compile in memory and execute in the simulator")
+    r.add_argument("file", metavar="FILE", help="the .plan file")
+    r.add_argument("--task", metavar="NAME", help="only this task (default: every task)")
+    r.add_argument("--runs", type=positive_count, default=1,
+                   help="executions per task, each from its own start (default 1)")
+    r.add_argument("--nature", choices=NATURES, default="random",
+                   help="how the simulator chooses within the errors: random, the cone's "
+                        "extremes, or adversarially (default random)")
+    r.add_argument("--seed", type=seed_number, default=0, help="seed of the first run, >= 0 (default 0)")
+    r.add_argument("-k", "--keep-going", action="store_true",
+                   help="run the tasks that planned even if others did not (exit 1)")
+    r.set_defaults(run=cmd_run)
+
+
+def cmd_run(args) -> int:
+    result, code = compile_and_report(args)
+    failed = failed_task_names(result, args.task) if result is not None else []
+    if code != EXIT_OK and not (args.keep_going and failed):
+        return code
+    all_ok = _run_tasks(result.tasks, args)
+    if failed:
+        error(f"{len(failed)} task(s) did not plan and were not run: {', '.join(failed)}")
+        return EXIT_ERRORS
+    return EXIT_OK if all_ok else EXIT_ERRORS
+
+
+def _run_tasks(tasks, args) -> bool:
+    """Run every compiled task `args.runs` times and print its summary; True if all ended
+    with the goal certain."""
+    from mplan.runtime.scripting import run_program
+
+    progress = _Progress(len(tasks) * args.runs) if sys.stderr.isatty() else None
+    all_ok = True
+    for task in tasks:
+        # the nature turns every squeeze or push by up to the program's gripper error
+        summary = run_program(task.program, runs=args.runs, nature=args.nature, seed=args.seed,
+                              on_run=(lambda i, rec: progress.tick()) if progress else None)
+        all_ok &= summary.ok
+        if progress:
+            progress.clear()
+        _print_summary(task, summary, args)
+    return all_ok
+
+
+def _print_summary(task, summary, args) -> None:
+    steps = len(task.program.steps)
+    head = (f"{task.name} ({task.kind}): {steps} step(s), "
+            f"{summary.successes}/{summary.runs} runs reached the goal with certainty")
+    if task.kind in ("squeeze", "push"):
+        stated = bool(task.document.get("gripper_error_deg"))
+        print(f"{head}; {_orientation_report(task.program, summary, stated, args)}")
+    else:
+        print(f"{head}; {_duration_report(summary.step_times, steps)}")
+    for err in sorted(set(summary.errors))[:5]:
+        print(f"  error: {err}")
+
+
+def _orientation_report(program, summary, stated: bool, args) -> str:
+    """Where the parts really ended: spread and worst deviation from the planned orientation."""
+    from mplan.runtime.squeeze_physics import orientation_deviations
+
+    source = "the task's gripper error" if stated else "the default margin floor"
+    what = (f"{program.kind} errors within +-{math.degrees(program.gripper_error):.4g} deg "
+            f"({source}, {args.nature})")
+    if not summary.final_orientations or not program.final_orientations:
+        return f"{what}: no final orientation observed"
+    period = program.period or 2 * math.pi
+    dev = orientation_deviations(summary.final_orientations, program.final_orientations, period)
+    planned = math.degrees(min(program.final_orientations))
+    return (f"{what}: final orientation spread {round(math.degrees(float(dev.max() - dev.min())), 9):.4g} "
+            f"deg, worst deviation from the planned {planned:.6g} deg (mod "
+            f"{math.degrees(period):.6g}) {round(math.degrees(float(abs(dev).max())), 9):.4g} deg")
+
+
+def _duration_report(step_times, steps: int) -> str:
+    """Mean time spent in each step (the runtime reports cumulative termination times)."""
+    if not step_times:
+        return "mean step durations [-]"
+    mean_end = [sum(t[k] for t in step_times) / len(step_times) for k in range(steps)]
+    durations = [b - a for a, b in zip([0.0, *mean_end[:-1]], mean_end, strict=True)]
+    return (f"mean step durations [{', '.join(f'{d:.2f}' for d in durations)}], "
+            f"cumulative [{', '.join(f'{m:.2f}' for m in mean_end)}]")
+
+
+class _Progress:
+    """A one-line progress bar on stderr (only on a terminal)."""
+
+    def __init__(self, total: int):
+        self.total, self.done = max(total, 1), 0
+
+    def tick(self) -> None:
+        self.done += 1
+        width = 30
+        filled = width * self.done // self.total
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total}")
+        sys.stderr.flush()
+
+    def clear(self) -> None:
+        sys.stderr.write("\r" + " " * 60 + "\r")
