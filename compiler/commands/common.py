@@ -7,10 +7,10 @@ or a plan that cannot be made), 2 usage or internal failure.
 
 from __future__ import annotations
 
-import os
 import sys
 
 from ..diagnostics import render_text
+from ..lint import check_source_path
 
 EXIT_OK, EXIT_ERRORS, EXIT_USAGE = 0, 1, 2
 
@@ -30,8 +30,10 @@ def usage_error(message: str) -> int:
 
 
 def input_problem(path: str) -> str | None:
-    """Why the input FILE cannot be read, or None."""
-    return None if os.path.isfile(path) else f"no such file: {path}"
+    """Why the input FILE cannot be read (missing, not a regular file, too large), or None.
+    Stats without opening, so a FIFO never blocks."""
+    problem = check_source_path(path)
+    return f"{path}: {problem}" if problem else None
 
 
 def print_diagnostics(diags, lint) -> None:
