@@ -11,7 +11,8 @@ import math
 import os
 import sys
 
-from mplan.runtime.scripting import NATURES, positive_count, seed_number
+from mplan.runtime.nature import NATURES
+from mplan.runtime.scripting import positive_count, seed_number
 
 from .diagnostics import Diagnostic, render_text
 from .outputs import (

@@ -26,33 +26,27 @@ intervals.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 import shapely
-import shapely.ops
 from shapely.geometry import LineString, Point
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
+from .contact import Contact, can_stick_at, locate_contact, sticking_direction, vertex_decision
 from .mechanics import (
     BREAK,
-    SLIDE_BACKWARD,
     SLIDE_FORWARD,
     STICK,
-    can_stick_at_vertex,
-    can_stick_on_edge,
     contact_mode,
-    corner_reaction_cone,
     sliding_velocity,
     sticking_edges,
     sticking_vertices,
-    wrap_angle,
 )
+from .nature import NATURES, Nature
 from .world import World
-
-NATURES = ("random", "extremes", "adversarial")
 
 #: Maximum number of zero-duration events (vertex decisions, contact changes) in one interval
 #: before the robot is declared jammed. Real motions need a handful.
@@ -63,72 +57,12 @@ MAX_EVENTS = 64
 # Contacts and world geometry as arrays
 
 
-@dataclass(frozen=True)
-class Contact:
-    """Where the robot touches the boundary: kind "edge" (index into world.edges) or "vertex"
-    (index into world.vertices)."""
-
-    kind: str
-    index: int
-
-
-class _Geom:
-    """Per-world arrays for vectorised ray casting and contact detection (cached per world)."""
-
-    def __init__(self, world: World):
-        edges = world.edges
-        self.world = world
-        self.A = np.array([e.a for e in edges], dtype=float).reshape(-1, 2)
-        self.B = np.array([e.b for e in edges], dtype=float).reshape(-1, 2)
-        self.D = self.B - self.A
-        self.L = np.hypot(self.D[:, 0], self.D[:, 1])
-        self.N = np.array([e.normal for e in edges], dtype=float).reshape(-1, 2)
-        self.T = np.array([e.tangent for e in edges], dtype=float).reshape(-1, 2)
-        self.V = np.array([v.point for v in world.vertices], dtype=float).reshape(-1, 2)
-        self.vertex_at_a = {v.outgoing: i for i, v in enumerate(world.vertices)}
-        self.vertex_at_b = {v.incoming: i for i, v in enumerate(world.vertices)}
-        self.eps = world.tolerance * 10.0
-
-
-_GEOM_CACHE: dict[int, tuple[World, _Geom]] = {}
-
-
-def _geom(world: World) -> _Geom:
-    hit = _GEOM_CACHE.get(id(world))
-    if hit is not None and hit[0] is world:
-        return hit[1]
-    g = _Geom(world)
-    if len(_GEOM_CACHE) > 64:
-        _GEOM_CACHE.clear()
-    _GEOM_CACHE[id(world)] = (world, g)
-    return g
-
-
-def locate_contact(world: World, position) -> Contact | None:
-    """The boundary feature the point touches (within 10 tolerances): a vertex first, then an edge."""
-    g = _geom(world)
-    p = np.asarray(position, dtype=float)
-    if len(g.V):
-        dv = np.hypot(g.V[:, 0] - p[0], g.V[:, 1] - p[1])
-        i = int(np.argmin(dv))
-        if dv[i] <= g.eps:
-            return Contact("vertex", i)
-    if len(g.A):
-        t = np.clip(((p - g.A) * g.D).sum(axis=1) / np.maximum(g.L**2, 1e-300), 0.0, 1.0)
-        q = g.A + t[:, None] * g.D
-        d = np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])
-        i = int(np.argmin(d))
-        if d[i] <= g.eps:
-            return Contact("edge", i)
-    return None
-
-
 def ray_cast(world: World, position, v_angle: float) -> tuple[float, int, float]:
     """First edge hit by the ray p + s v (s > eps) approaching it from free space.
 
     Returns (s, edge index, parameter t along the edge in [0, 1]); s = inf, -1 if none.
     """
-    g = _geom(world)
+    g = world.edge_arrays
     if not len(g.A):
         return math.inf, -1, 0.0
     p = np.asarray(position, dtype=float)
@@ -150,49 +84,6 @@ def ray_cast(world: World, position, v_angle: float) -> tuple[float, int, float]
 
 # --------------------------------------------------------------------------------------------
 # Exact motion under a constant direction
-
-
-def _dot(a, b) -> float:
-    return a[0] * b[0] + a[1] * b[1]
-
-
-def _vertex_decision(world: World, vidx: int, v_angle: float):
-    """What the robot at vertex `vidx` does under v.
-
-    Returns ("free", None), ("stick", None) or ("slide", (edge_index, sign)) where sign = +1
-    slides along +tangent (away from the vertex on the outgoing edge) and -1 along -tangent
-    (away from the vertex on the incoming edge).
-    """
-    alpha = world.friction_angle
-    vert = world.vertices[vidx]
-    e_in, e_out = world.edges[vert.incoming], world.edges[vert.outgoing]
-    v = (math.cos(v_angle), math.sin(v_angle))
-    vn_in, vn_out = _dot(v, e_in.normal), _dot(v, e_out.normal)
-    tol = 1e-9
-    if vert.kind == "concave":
-        if vn_in > tol and vn_out > tol:
-            return "free", None
-        hull = corner_reaction_cone(e_in, e_out, alpha)
-        if hull.contains(v_angle + math.pi) and (vn_in < -tol or vn_out < -tol):
-            return "stick", None
-    else:
-        if vn_in > tol or vn_out > tol:
-            return "free", None
-        if contact_mode(v_angle, e_in, alpha) == STICK or contact_mode(v_angle, e_out, alpha) == STICK:
-            return "stick", None
-    # Slide away from the vertex: backward on the incoming edge or forward on the outgoing one.
-    options = []
-    if vn_in <= tol and contact_mode(v_angle, e_in, alpha) == SLIDE_BACKWARD:
-        w = sliding_velocity(v_angle, e_in, alpha)
-        options.append((math.hypot(*w), e_in.index, -1))
-    if vn_out <= tol and contact_mode(v_angle, e_out, alpha) == SLIDE_FORWARD:
-        w = sliding_velocity(v_angle, e_out, alpha)
-        options.append((math.hypot(*w), e_out.index, 1))
-    options = [o for o in options if o[0] > 1e-12]
-    if not options:
-        return "stick", None
-    _speed, eidx, sign = max(options)
-    return "slide", (eidx, sign)
 
 
 def _slide(g, e, sign: int, speed: float, p, t: float, remaining: float, duration: float, pts):
@@ -220,7 +111,7 @@ def _advance(world: World, position, contact: Contact | None, v_angle: float, du
     `break_on_contact` the motion also ends early, right after free flight makes a new contact
     (so that a nature can re-decide at every contact).
     """
-    g = _geom(world)
+    g = world.edge_arrays
     alpha = world.friction_angle
     p = (float(position[0]), float(position[1]))
     if contact is None:
@@ -253,7 +144,7 @@ def _advance(world: World, position, contact: Contact | None, v_angle: float, du
             contact = Contact("vertex", g.vertex_at_b[e.index] if sign > 0 else g.vertex_at_a[e.index])
             continue
         if contact is not None and contact.kind == "vertex":
-            what, arg = _vertex_decision(world, contact.index, v_angle)
+            what, arg = vertex_decision(world, contact.index, v_angle)
             if what == "stick":
                 return pts, contact, True
             if what == "slide":
@@ -341,92 +232,69 @@ def sticking_geometry(world: World, u: float) -> BaseGeometry:
     return unary_union(parts + pts)
 
 
-def _clamp_into_cone(angle: float, u: float, theta: float) -> float:
-    d = wrap_angle(angle - u)
-    return u + max(-theta, min(theta, d))
+# --------------------------------------------------------------------------------------------
+# Runs: the one driver of compliant motion under a nature
 
 
-def can_stick_at(world: World, contact: Contact | None, u: float) -> bool:
-    """Some v in K sticks the robot at this contact."""
-    if contact is None:
-        return False
-    theta, alpha = world.control_error, world.friction_angle
-    if contact.kind == "edge":
-        return can_stick_on_edge(world.edges[contact.index], u, theta, alpha)
-    return can_stick_at_vertex(world, world.vertices[contact.index], u, theta, alpha)
+@dataclass(frozen=True)
+class Interval:
+    """What one interval of a run did: its waypoints [(t, x, y), ...] from t = 0, whether the
+    robot ended it at rest (velocity zero under nature's direction), and its planned `length`
+    (the direction's remaining hold, cut to the caller's limit)."""
 
+    waypoints: list[tuple[float, float, float]]
+    stuck: bool
+    length: float
 
-def sticking_direction(world: World, contact: Contact, u: float) -> float:
-    """A direction v in K that sticks at the contact (call only if `can_stick_at`)."""
-    theta, alpha = world.control_error, world.friction_angle
-    if contact.kind == "edge":
-        e = world.edges[contact.index]
-        return _clamp_into_cone(e.normal_angle + math.pi, u, theta)
-    vert = world.vertices[contact.index]
-    e_in, e_out = world.edges[vert.incoming], world.edges[vert.outgoing]
-    if vert.kind == "concave":
-        hull = corner_reaction_cone(e_in, e_out, alpha)
-        cands = [_clamp_into_cone(hull.center + math.pi, u, theta)]
-    else:
-        cands = [_clamp_into_cone(e.normal_angle + math.pi, u, theta) for e in (e_in, e_out)]
-    for c in cands + [u - theta, u + theta, u]:
-        what, _ = _vertex_decision(world, contact.index, c)
-        if what == "stick":
-            return c
-    return cands[0]
+    @property
+    def end_time(self) -> float:
+        """When the motion of the interval ended (at rest, at a new contact, or its end)."""
+        return self.waypoints[-1][0]
+
+    @property
+    def elapsed(self) -> float:
+        """Clock time the interval used: all of it when the robot came to rest (it stays at rest
+        under the same direction), else until the motion ended (the adversarial nature stops an
+        interval at every new contact)."""
+        return self.length if self.stuck else min(self.length, self.end_time)
 
 
 @dataclass
-class Nature:
-    """Chooses v in K and how long to hold it.
+class Run:
+    """One robot's compliant motion between intervals: position and contact, the direction
+    nature holds (`v`) and how much longer it holds it. The verifier's `simulate` and the
+    scripts' `simulator.Simulator` move robots only by `interval`."""
 
-    * "random": v uniform in K, held for an exponential time (mean `switch_time`).
-    * "extremes": v = u - theta or u + theta with probability 1/2, exponential holding time.
-    * "adversarial": in contact where some v in K sticks, picks such a v (the direction of K
-      closest to the inward normal / the corner's reaction hull), so the run sticks wherever
-      sticking is possible; elsewhere picks the extreme of K (u +- theta) that makes the least
-      progress toward the `stop` set (smaller component toward its nearest point; while sliding,
-      the one whose tangential motion is away from it or slower), re-deciding every
-      `switch_time / 4`; without a `stop` set it behaves like "extremes" outside sticking
-      contacts.
-    """
+    world: World
+    position: tuple[float, float]
+    contact: Contact | None = None
+    v: float = 0.0
+    hold_left: float = 0.0
 
-    kind: str
-    u: float
-    theta: float
-    rng: np.random.Generator
-    switch_time: float
-    stop: BaseGeometry | None = None
-    _cache: dict = field(default_factory=dict)
+    def __post_init__(self):
+        if self.contact is None:
+            self.contact = locate_contact(self.world, self.position)
 
-    def choose(self, world: World, position, contact: Contact | None) -> tuple[float, float]:
-        u, th = self.u, self.theta
-        hold = float(self.rng.exponential(self.switch_time))
-        if self.kind == "random":
-            return float(u + self.rng.uniform(-th, th)), hold
-        if self.kind == "extremes":
-            return float(u + (th if self.rng.random() < 0.5 else -th)), hold
-        # adversarial
-        if can_stick_at(world, contact, u):
-            return sticking_direction(world, contact, u), self.switch_time
-        if self.stop is None or th == 0.0:
-            return float(u + (th if self.rng.random() < 0.5 else -th)), hold
-        q = shapely.ops.nearest_points(self.stop, Point(position))[0]
-        to = (q.x - position[0], q.y - position[1])
-        best, best_score = u, math.inf
-        for c in (u - th, u + th):
-            if contact is not None and contact.kind == "edge":
-                w = sliding_velocity(c, world.edges[contact.index], world.friction_angle)
-            else:
-                w = (math.cos(c), math.sin(c))
-            score = w[0] * to[0] + w[1] * to[1]
-            if score < best_score:
-                best, best_score = c, score
-        return float(best), self.switch_time / 4.0
+    def interval(self, nature: Nature, limit: float) -> Interval:
+        """Move for at most `limit` under `nature`: it re-decides the direction when its hold is
+        used up (the adversarial one at every interval), then the motion is exact
+        (`_advance`), ending early at rest or, for the adversarial nature, at a new contact."""
+        world = self.world
+        adversarial = nature.kind == "adversarial"
+        if self.hold_left <= 0.0 or adversarial:
+            self.v, hold = nature.choose(world, self.position, self.contact)
+            self.hold_left = max(hold, world.tolerance)
+        length = min(self.hold_left, limit)
+        pts, self.contact, stuck = _advance(world, self.position, self.contact, self.v, length,
+                                            adversarial)
+        self.position = (pts[-1][1], pts[-1][2])
+        done = Interval(pts, stuck, length)
+        self.hold_left -= done.elapsed
+        return done
 
 
 # --------------------------------------------------------------------------------------------
-# Batch simulation
+# Batch simulation (the verifier's runs)
 
 
 @dataclass
@@ -455,6 +323,41 @@ def _first_touch(pts, stop_buf: BaseGeometry):
         f = d / seg_len
         return t0 + f * (t1 - t0), (x0 + f * (x1 - x0), y0 + f * (y1 - y0))
     return None
+
+
+@dataclass
+class _RunEnd:
+    position: tuple[float, float]
+    time: float
+    stuck: bool
+    touched: bool
+    path: list[tuple[float, float]]
+
+
+def _simulate_run(run: Run, nature: Nature, max_time: float, stop_buf: BaseGeometry | None):
+    """One verifier run: intervals until the robot sticks, touches `stop_buf` (the run ends at
+    the first touch) or `max_time` has passed; the time is the motion's own (`end_time`)."""
+    p, t = run.position, 0.0
+    path = [p]
+    if stop_buf is not None and stop_buf.intersects(Point(p)):
+        return _RunEnd(p, t, False, True, path)
+    while t < max_time:
+        run.hold_left = 0.0  # the verifier's nature re-decides at every interval
+        step = run.interval(nature, max_time - t)
+        pts = step.waypoints
+        if stop_buf is not None:
+            hit = _first_touch(pts, stop_buf)
+            if hit is not None:
+                th, q = hit
+                path.extend((x, y) for (tt, x, y) in pts[1:] if tt < th)
+                path.append(q)
+                return _RunEnd(q, t + th, False, True, path)
+        path.extend((x, y) for (_, x, y) in pts[1:])
+        p = run.position
+        t += step.end_time
+        if step.stuck:
+            return _RunEnd(p, t, True, False, path)
+    return _RunEnd(p, t, False, False, path)
 
 
 def simulate(
@@ -491,44 +394,21 @@ def simulate(
     touched = np.zeros(n, dtype=bool) if stop is not None else None
     paths: list[np.ndarray] | None = [] if record_paths else None
     for i in range(n):
-        p = (float(starts[i, 0]), float(starts[i, 1]))
-        contact = locate_contact(world, p)
-        t = 0.0
-        path = [p]
-        if stop_buf is not None and stop_buf.intersects(Point(p)):
-            touched[i] = True
-        while not (touched is not None and touched[i]) and t < max_time:
-            v, hold = nat.choose(world, p, contact)
-            hold = min(max(hold, world.tolerance), max_time - t)
-            pts, contact, is_stuck = _advance(world, p, contact, v, hold, nature == "adversarial")
-            if stop_buf is not None:
-                hit = _first_touch(pts, stop_buf)
-                if hit is not None:
-                    th, q = hit
-                    keep = [(x, y) for (tt, x, y) in pts[1:] if tt < th]
-                    path.extend(keep)
-                    path.append(q)
-                    p, t = q, t + th
-                    touched[i] = True
-                    break
-            path.extend((x, y) for (_, x, y) in pts[1:])
-            p = (pts[-1][1], pts[-1][2])
-            t += pts[-1][0]
-            if is_stuck:
-                stuck[i] = True
-                break
-        finals[i] = p
-        times[i] = t
+        run = Run(world, (float(starts[i, 0]), float(starts[i, 1])))
+        end = _simulate_run(run, nat, max_time, stop_buf)
+        finals[i], times[i], stuck[i] = end.position, end.time, end.stuck
+        if touched is not None:
+            touched[i] = end.touched
         if paths is not None:
-            paths.append(np.array(path))
+            paths.append(np.array(end.path))
     return SimResult(finals, stuck, times, touched, paths)
 
 
 __all__ = [
     "Contact",
     "CompliantState",
-    "Nature",
-    "NATURES",
+    "Interval",
+    "Run",
     "SimResult",
     "advance",
     "can_stick_at",

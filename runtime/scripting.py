@@ -14,8 +14,8 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .compliant import NATURES
 from .interpreter import ExecutionError, RobotFault, execute, safe_text
+from .nature import NATURES
 from .program import Program
 from .simulator import Simulator
 from .watchdog import DEFAULT_CALL_TIMEOUT, CallTimeout, Watchdog

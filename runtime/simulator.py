@@ -13,7 +13,7 @@ Natures (seeded, reproducible):
 * "random": v uniform in K, switching at exponential random times; noise uniform in the disc.
 * "extremes": v = u +- theta, switching at random times; noise uniform in the disc.
 * "adversarial": v sticks wherever some v in K can stick and otherwise the extreme of K making
-  the least progress toward the task goal (see `compliant.Nature`); noise of norm epsilon
+  the least progress toward the task goal (see `nature.Nature`); noise of norm epsilon
   pointing toward the goal (the reading is as misleading as allowed).
 
 Squeeze and push errors (within +-gripper_error on every action): "random" uniform, "extremes"
@@ -34,7 +34,8 @@ from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
 from . import squeeze_physics
-from .compliant import NATURES, Contact, Nature, _advance, locate_contact
+from .compliant import Contact, Run
+from .nature import NATURES, Nature
 from .program import Program, Push
 from .robot import Reading
 from .world import World
@@ -90,8 +91,7 @@ class Simulator:
             self.world = program_or_world
         self.goal = self.program.goal if self.program is not None else None
         self.time = 0.0
-        self.position: tuple[float, float] | None = None
-        self.contact: Contact | None = None
+        self._run: Run | None = None
         self.orientation: float | None = None
         self.history: list[tuple[float, float, float]] = []
         if self.world is not None:
@@ -99,49 +99,44 @@ class Simulator:
                 region = self.program.start if self.program is not None and self.program.start is not None \
                     else self.world.free_space
                 start = sample_region(region, self.rng, self.world)
-            self.position = (float(start[0]), float(start[1]))
-            self.contact = locate_contact(self.world, self.position)
+            self._run = Run(self.world, (float(start[0]), float(start[1])))
             self.history.append((0.0, *self.position))
             self.switch_time = 0.05 * self.world.size if switch_time is None else float(switch_time)
         if self.program is not None and self.program.part is not None:
             self.orientation = float(self.rng.uniform(0, 2 * math.pi)) if orientation is None else float(orientation)
-        self._v: float | None = None
         self._u: float | None = None
-        self._hold_left = 0.0
+
+    @property
+    def position(self) -> tuple[float, float] | None:
+        """The true position, in the world's local frame (None without a world)."""
+        return self._run.position if self._run is not None else None
+
+    @property
+    def contact(self) -> Contact | None:
+        return self._run.contact if self._run is not None else None
 
     # ------------------------------------------------------------------ motion
     def move(self, direction: float, duration: float) -> Reading:
-        if self.world is None or self.position is None:
+        """Move for `duration` under the command `direction`: intervals of `compliant.Run`
+        (nature keeps its direction and hold across calls while the command stays the same);
+        time passes at rest once the robot is stuck."""
+        if self._run is None:
             raise RuntimeError("this simulator has no world to move in")
-        w = self.world
+        w, run = self.world, self._run
         if direction != self._u:
-            self._u, self._hold_left = direction, 0.0
+            self._u, run.hold_left = direction, 0.0
         nat = Nature(self.nature, direction, w.control_error, self.rng, self.switch_time, self.goal)
-        x0, y0 = self.position
+        x0, y0 = run.position
         moved = False
         left = float(duration)
         events = 0
         while left > 1e-12 * duration:
             events += 1
-            if self._hold_left <= 0.0 or self.nature == "adversarial":
-                self._v, self._hold_left = nat.choose(w, self.position, self.contact)
-                self._hold_left = max(self._hold_left, w.tolerance)
-            seg = min(self._hold_left, left)
-            pts, self.contact, stuck = _advance(w, self.position, self.contact, self._v, seg,
-                                                self.nature == "adversarial")
-            if stuck:
-                elapsed = seg  # at rest for the rest of this hold
-            elif self.nature == "adversarial" and pts[-1][0] > 0:
-                elapsed = min(seg, pts[-1][0])  # stopped early at a new contact: re-decide
-            else:
-                elapsed = seg
-            p = (pts[-1][1], pts[-1][2])
-            if any(math.hypot(q[1] - x0, q[2] - y0) > w.tolerance for q in pts):
+            step = run.interval(nat, left)
+            if any(math.hypot(q[1] - x0, q[2] - y0) > w.tolerance for q in step.waypoints):
                 moved = True
-            self.position = p
-            self._hold_left -= elapsed
-            left -= elapsed
-            self.time += elapsed
+            left -= step.elapsed
+            self.time += step.elapsed
             if events > 100000:
                 break
         self.history.append((self.time, *self.position))

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass, replace
 from functools import cached_property
 
+import numpy as np
 import shapely
 import shapely.affinity
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
@@ -107,6 +108,30 @@ class Vertex:
     incoming: int
     outgoing: int
     kind: str
+
+
+class EdgeArrays:
+    """The boundary of a world's free space as arrays, for vectorised ray casting and contact
+    detection: edge ends `A`, `B`, directions `D = B - A`, lengths `L`, unit normals `N` and
+    tangents `T`, vertex points `V`, which vertex starts / ends each edge, the contact distance
+    `eps` (10 tolerances), and an STRtree of the edges (built on first use)."""
+
+    def __init__(self, world: World):
+        edges = world.edges
+        self.A = np.array([e.a for e in edges], dtype=float).reshape(-1, 2)
+        self.B = np.array([e.b for e in edges], dtype=float).reshape(-1, 2)
+        self.D = self.B - self.A
+        self.L = np.hypot(self.D[:, 0], self.D[:, 1])
+        self.N = np.array([e.normal for e in edges], dtype=float).reshape(-1, 2)
+        self.T = np.array([e.tangent for e in edges], dtype=float).reshape(-1, 2)
+        self.V = np.array([v.point for v in world.vertices], dtype=float).reshape(-1, 2)
+        self.vertex_at_a = {v.outgoing: i for i, v in enumerate(world.vertices)}
+        self.vertex_at_b = {v.incoming: i for i, v in enumerate(world.vertices)}
+        self.eps = world.tolerance * 10.0
+
+    @cached_property
+    def tree(self) -> shapely.STRtree:
+        return shapely.STRtree(shapely.linestrings(np.stack([self.A, self.B], axis=1)))
 
 
 @dataclass(frozen=True)
@@ -225,6 +250,11 @@ class World:
             if d <= best_d:
                 best, best_d = name, d
         return best
+
+    @cached_property
+    def edge_arrays(self) -> EdgeArrays:
+        """The free-space boundary as arrays (computed once per world)."""
+        return EdgeArrays(self)
 
     @property
     def edges(self) -> tuple[Edge, ...]:

@@ -36,7 +36,7 @@ from shapely.geometry import GeometryCollection, LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime import mechanics as mech
-from mplan.runtime.world import World
+from mplan.runtime.world import EdgeArrays, World
 
 from .geometry import EMPTY, grid_size, split_geometry
 
@@ -321,7 +321,8 @@ def _cast_rays(fr: _Frame, crit_arr: np.ndarray, goal_hit: BaseGeometry):
     Raises ArrangementTooLarge past `ray_budget` (rays at nearly right angles to u bounce
     between walls about 1 / (90 deg - theta) times)."""
     world, dirs = fr.world, fr.dirs
-    A, B, N = _edge_arrays(world)
+    edges = world.edge_arrays
+    A, B, N = edges.A, edges.B, edges.N
     tol, g = fr.tol, fr.g
     origins = np.repeat(crit_arr, len(dirs), axis=0)
     rdirs = np.tile(dirs, (len(crit_arr), 1))
@@ -342,7 +343,7 @@ def _cast_rays(fr: _Frame, crit_arr: np.ndarray, goal_hit: BaseGeometry):
                 fr.u, fr.mode, f"needs {over} ({n_rays} rays cast in {rounds} rounds; its "
                 f"budget: {budget} rays, {RAYS_PER_CRITICAL_RAY} per critical ray or at least "
                 f"{MIN_RAY_BUDGET}, and {MAX_RAY_ROUNDS} rounds)")
-        t, j, s = _cast(origins, rdirs, A, B, tol, 2.0 * world.size)
+        t, j, s = _cast(origins, rdirs, edges, tol, 2.0 * world.size)
         t = np.where(np.isfinite(t), t, 2.0 * world.size)
         ends = origins + rdirs * t[:, None]
         on_vertex = _snap_vertex_landings(ends, j, s, A, B, tol)
@@ -389,19 +390,19 @@ def _reflections(fr: _Frame, N, ends, j, s, hits, goal_hit, seen_hits):
     return np.array(new_o, dtype=float).reshape(-1, 2), np.array(new_d, dtype=float).reshape(-1, 2)
 
 
-def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, tmin: float,
-          length: float):
+def _cast(origins: np.ndarray, dirs: np.ndarray, edges: EdgeArrays, tmin: float, length: float):
     """First edge hit (tmin < t <= length) of each ray: (t, edge index, edge parameter s).
 
     Candidate (ray, edge) pairs come from an STRtree query of the ray segments; the hit
     parameters are then solved exactly in numpy."""
+    A, B = edges.A, edges.B
     k = len(origins)
     out_t = np.full(k, np.inf)
     out_j = np.full(k, -1, dtype=np.int64)
     out_s = np.zeros(k)
     if k == 0 or len(A) == 0:
         return out_t, out_j, out_s
-    tree = _edge_tree(A, B)
+    tree = edges.tree
     rays = shapely.linestrings(np.stack([origins, origins + dirs * length], axis=1))
     ri, ej = tree.query(rays, predicate="intersects")
     if len(ri) == 0:
@@ -424,25 +425,6 @@ def _cast(origins: np.ndarray, dirs: np.ndarray, A: np.ndarray, B: np.ndarray, t
     out_s[rr] = s[firsts]
     out_j[~np.isfinite(out_t)] = -1
     return out_t, out_j, out_s
-
-_TREE_CACHE: dict = {}
-
-def _edge_tree(A: np.ndarray, B: np.ndarray):
-    key = (A.tobytes(), B.tobytes())
-    tree = _TREE_CACHE.get(key)
-    if tree is None:
-        if len(_TREE_CACHE) > 32:
-            _TREE_CACHE.clear()
-        tree = shapely.STRtree(shapely.linestrings(np.stack([A, B], axis=1)))
-        _TREE_CACHE[key] = tree
-    return tree
-
-def _edge_arrays(world: World):
-    edges = world.edges
-    A = np.array([e.a for e in edges], dtype=float).reshape(-1, 2)
-    B = np.array([e.b for e in edges], dtype=float).reshape(-1, 2)
-    N = np.array([e.normal for e in edges], dtype=float).reshape(-1, 2)
-    return A, B, N
 
 def _snap_vertex_landings(ends, j, s, A, B, tol) -> np.ndarray:
     """Rays landing within 10 tol of an edge's end land on that vertex: move their ends onto it

@@ -36,8 +36,8 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime import compliant
-from mplan.runtime.compliant import NATURES
 from mplan.runtime.mechanics import relative_angle
+from mplan.runtime.nature import NATURES
 from mplan.runtime.program import Program
 from mplan.runtime.scripting import run_program
 from mplan.runtime.world import World

@@ -1,0 +1,75 @@
+"""Nature: who picks the actual direction of motion in the control cone, and for how long.
+
+The natures are the simulated adversaries of a compliant motion (docs/runtime.md): "random",
+"extremes" and "adversarial". The verifier (`compliant.simulate`) and the scripts' simulated
+robot (`simulator.Simulator`) ask the same `Nature` through the same interval driver
+(`compliant.Run`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely.ops
+from shapely.geometry import Point
+from shapely.geometry.base import BaseGeometry
+
+from .contact import Contact, can_stick_at, sticking_direction
+from .mechanics import sliding_velocity
+from .world import World
+
+NATURES = ("random", "extremes", "adversarial")
+
+
+@dataclass
+class Nature:
+    """Chooses v in K and how long to hold it.
+
+    * "random": v uniform in K, held for an exponential time (mean `switch_time`).
+    * "extremes": v = u - theta or u + theta with probability 1/2, exponential holding time.
+    * "adversarial": in contact where some v in K sticks, picks such a v (the direction of K
+      closest to the inward normal / the corner's reaction hull), so the run sticks wherever
+      sticking is possible; elsewhere picks the extreme of K (u +- theta) that makes the least
+      progress toward the `stop` set (smaller component toward its nearest point; while sliding,
+      the one whose tangential motion is away from it or slower), re-deciding every
+      `switch_time / 4`; without a `stop` set it behaves like "extremes" outside sticking
+      contacts.
+    """
+
+    kind: str
+    u: float
+    theta: float
+    rng: np.random.Generator
+    switch_time: float
+    stop: BaseGeometry | None = None
+    _cache: dict = field(default_factory=dict)
+
+    def choose(self, world: World, position, contact: Contact | None) -> tuple[float, float]:
+        u, th = self.u, self.theta
+        hold = float(self.rng.exponential(self.switch_time))
+        if self.kind == "random":
+            return float(u + self.rng.uniform(-th, th)), hold
+        if self.kind == "extremes":
+            return float(u + (th if self.rng.random() < 0.5 else -th)), hold
+        # adversarial
+        if can_stick_at(world, contact, u):
+            return sticking_direction(world, contact, u), self.switch_time
+        if self.stop is None or th == 0.0:
+            return float(u + (th if self.rng.random() < 0.5 else -th)), hold
+        q = shapely.ops.nearest_points(self.stop, Point(position))[0]
+        to = (q.x - position[0], q.y - position[1])
+        best, best_score = u, math.inf
+        for c in (u - th, u + th):
+            if contact is not None and contact.kind == "edge":
+                w = sliding_velocity(c, world.edges[contact.index], world.friction_angle)
+            else:
+                w = (math.cos(c), math.sin(c))
+            score = w[0] * to[0] + w[1] * to[1]
+            if score < best_score:
+                best, best_score = c, score
+        return float(best), self.switch_time / 4.0
+
+
+__all__ = ["NATURES", "Nature"]
