@@ -38,34 +38,16 @@ from .compliant import Contact, Run
 from .nature import NATURES, Nature
 from .program import Program, Push
 from .robot import Reading
+from .sampling import sample_points
 from .world import World
 
 
-def sample_region(region: BaseGeometry, rng: np.random.Generator, world: World | None = None):
-    """A point uniform in `region` (area), or along it if it has no area, or one of its points."""
-    if world is not None:
-        region = region.intersection(world.free_space)
+def start_point(region: BaseGeometry, rng: np.random.Generator, world: World) -> tuple[float, float]:
+    """A random point of `region` in the world's free space (`sampling.sample_points`)."""
+    region = region.intersection(world.free_space)
     if region.is_empty:
         raise ValueError("cannot sample an empty start region")
-    if region.area > 0:
-        x0, y0, x1, y1 = region.bounds
-        shapely.prepare(region)
-        for _ in range(1000):
-            xy = np.column_stack([rng.uniform(x0, x1, 256), rng.uniform(y0, y1, 256)])
-            ok = shapely.covers(region, shapely.points(xy))
-            if ok.any():
-                q = xy[int(np.argmax(ok))]
-                return (float(q[0]), float(q[1]))
-        c = region.representative_point()
-        return (c.x, c.y)
-    if region.length > 0:
-        lines = [g for g in shapely.get_parts(region) if g.length > 0]
-        lengths = np.array([g.length for g in lines])
-        g = lines[int(rng.choice(len(lines), p=lengths / lengths.sum()))]
-        q = g.interpolate(float(rng.uniform(0, g.length)))
-        return (q.x, q.y)
-    pts = shapely.get_coordinates(region)
-    q = pts[int(rng.integers(len(pts)))]
+    q = sample_points(region, 1, rng, layout="axes", batch=256)[0]
     return (float(q[0]), float(q[1]))
 
 
@@ -98,7 +80,7 @@ class Simulator:
             if start is None:
                 region = self.program.start if self.program is not None and self.program.start is not None \
                     else self.world.free_space
-                start = sample_region(region, self.rng, self.world)
+                start = start_point(region, self.rng, self.world)
             self._run = Run(self.world, (float(start[0]), float(start[1])))
             self.history.append((0.0, *self.position))
             self.switch_time = 0.05 * self.world.size if switch_time is None else float(switch_time)
@@ -219,4 +201,4 @@ class Simulator:
         return float(candidates[pick])
 
 
-__all__ = ["Simulator", "sample_region"]
+__all__ = ["Simulator", "start_point"]

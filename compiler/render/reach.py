@@ -17,6 +17,7 @@ from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime.mechanics import sticking_edges, sticking_vertices
 from mplan.runtime.program import MotionCommand, Program
+from mplan.runtime.sampling import sample_points
 
 from .svg import (
     Bounds,
@@ -54,23 +55,6 @@ def _preimage(step: MotionCommand, doc_step: dict | None, world) -> BaseGeometry
     return getattr(sb, "geometry", sb)
 
 
-def _sample_region(region: BaseGeometry, n: int, rng: np.random.Generator) -> np.ndarray:
-    if isinstance(region, Point) or region.area <= 0.0:
-        p = region.representative_point()
-        return np.repeat([[p.x, p.y]], n, axis=0)
-    x0, y0, x1, y1 = region.bounds
-    out: list[tuple[float, float]] = []
-    for _ in range(200):
-        xs = rng.uniform(x0, x1, 4 * n)
-        ys = rng.uniform(y0, y1, 4 * n)
-        for x, y in zip(xs, ys, strict=True):
-            if region.contains(Point(x, y)):
-                out.append((x, y))
-                if len(out) == n:
-                    return np.array(out)
-    return np.array(out) if out else np.repeat([[region.centroid.x, region.centroid.y]], n, axis=0)
-
-
 def simulated_paths(program: Program, n: int, seed: int) -> list[list[np.ndarray]]:
     """`n` runs of the plan in the runtime's simulator (random nature, fixed seed), chained:
     each step starts where the previous one ended. One list of polylines per step."""
@@ -84,7 +68,7 @@ def simulated_paths(program: Program, n: int, seed: int) -> list[list[np.ndarray
     start = program.start.intersection(free) if not isinstance(program.start, Point) else program.start
     if start.is_empty:
         start = program.start
-    positions = _sample_region(start, n, rng)
+    positions = sample_points(start, n, rng, layout="axes", batch=4 * n)
     out: list[list[np.ndarray]] = []
     for step in program.steps:
         stop = step.subgoal if step.termination == "sense" else None

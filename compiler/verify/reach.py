@@ -39,6 +39,7 @@ from mplan.runtime import compliant
 from mplan.runtime.mechanics import relative_angle
 from mplan.runtime.nature import NATURES
 from mplan.runtime.program import Program
+from mplan.runtime.sampling import sample_points
 from mplan.runtime.scripting import run_program
 from mplan.runtime.world import World
 
@@ -46,7 +47,7 @@ from ..geometry import containment_tolerance
 from ..solvers.backprojection import split_geometry
 from ..solvers.preimage import ReachPlan, sense_trigger
 
-__all__ = ["VerificationFailed", "verify_reach_plan", "verify_execution", "sample_points"]
+__all__ = ["VerificationFailed", "verify_reach_plan", "verify_execution"]
 
 #: Interpreter runs of the compiled program per nature at compile time (few: each run is a
 #: whole execution, ~0.1 s for the chamfered hole).
@@ -58,39 +59,6 @@ MIN_SIMULATED_SPEED = 1e-3
 
 class VerificationFailed(Exception):
     pass
-
-
-def sample_points(geom: BaseGeometry, n: int, rng: np.random.Generator) -> np.ndarray:
-    """n random points of a geometry: area-weighted in polygons, else length-weighted on lines,
-    else uniformly among its points."""
-    polys, lines, pts = split_geometry(geom)
-    if polys:
-        region = shapely.union_all(polys)
-        shapely.prepare(region)
-        x0, y0, x1, y1 = region.bounds
-        out = np.zeros((0, 2))
-        while len(out) < n:
-            cand = rng.uniform((x0, y0), (x1, y1), size=(max(4 * n, 64), 2))
-            cand = cand[shapely.contains_xy(region, cand[:, 0], cand[:, 1])]
-            out = np.vstack([out, cand])
-        return out[:n]
-    if lines:
-        segs = []
-        for ln in lines:
-            c = np.asarray(ln.coords)
-            segs.extend(zip(c[:-1], c[1:], strict=False))
-        a = np.array([s[0] for s in segs])
-        b = np.array([s[1] for s in segs])
-        w = np.hypot(*(b - a).T)
-        if w.sum() > 0:
-            k = rng.choice(len(segs), size=n, p=w / w.sum())
-            t = rng.uniform(0, 1, size=n)[:, None]
-            return a[k] + t * (b[k] - a[k])
-        return a[rng.integers(0, len(a), n)]
-    if pts:
-        arr = np.array([(p.x, p.y) for p in pts])
-        return arr[rng.integers(0, len(arr), n)]
-    return np.zeros((0, 2))
 
 
 def _within(a: BaseGeometry, b: BaseGeometry, tol: float) -> bool:

@@ -5,10 +5,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from chamfer_scene import DEG, DIRS, GOAL, START, chamfer
-from shapely.geometry import LineString, Point, box
+from shapely.geometry import LineString, box
 
 from mplan.compiler.solvers.preimage import ReachPlan, plan_reach
-from mplan.compiler.verify.reach import VerificationFailed, sample_points, verify_reach_plan
+from mplan.compiler.verify.reach import VerificationFailed, verify_reach_plan
 from mplan.runtime.world import World
 
 
@@ -59,16 +59,6 @@ def test_sense_plan_verifies():
     plan = plan_reach(w, start, goal, directions_rad=DIRS, max_steps=2)
     out = verify_reach_plan(w, start, goal, plan, runs_per_step=1000, seed=3)
     assert out.verification["simulation"]["successes"] >= 1000
-
-
-def test_sample_points_lie_in_the_geometry():
-    rng = np.random.default_rng(0)
-    g = box(0, 0, 1, 2)
-    pts = sample_points(g, 500, rng)
-    assert pts.shape == (500, 2) and all(g.covers(Point(p)) for p in pts)
-    ln = LineString([(0, 0), (0, 5), (3, 5)])
-    pts = sample_points(ln, 200, rng)
-    assert all(ln.distance(Point(p)) < 1e-9 for p in pts)
 
 
 # ---- (c) execution of the compiled program through the interpreter -------------------------

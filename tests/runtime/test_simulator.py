@@ -5,7 +5,7 @@ import pytest
 from shapely.geometry import LineString, Point, box
 
 from mplan.runtime import MotionCommand, Program, Robot, Simulator, World, execute
-from mplan.runtime.simulator import sample_region
+from mplan.runtime.simulator import start_point
 
 DOWN = -math.pi / 2
 
@@ -93,13 +93,14 @@ def test_execute_reach_program_on_simulator(nature):
         assert result.final_istate.distance(Point(sim.position)) < 1e-6
 
 
-def test_sample_region_lines_and_points():
+def test_start_point_is_in_free_space_and_refuses_an_empty_region():
+    w = World((0, 0, 10, 10), (("blk", ((0, 0), (10, 0), (10, 5), (0, 5))),))
     rng = np.random.default_rng(0)
-    line = LineString([(0, 0), (4, 0)])
-    for _ in range(10):
-        x, y = sample_region(line, rng)
-        assert y == 0.0 and 0 <= x <= 4
-    assert sample_region(Point(1, 2), rng) == (1.0, 2.0)
+    for _ in range(50):
+        x, y = start_point(box(0, 0, 10, 10), rng, w)
+        assert 5.0 <= y <= 10.0 and 0.0 <= x <= 10.0
+    with pytest.raises(ValueError, match="empty start region"):
+        start_point(box(1, 1, 2, 2), rng, w)  # inside the obstacle
 
 
 def test_squeeze_simulation_uses_squeeze_physics():
