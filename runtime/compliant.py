@@ -102,6 +102,75 @@ def _slide(g, e, sign: int, speed: float, p, t: float, remaining: float, duratio
     return p, t, True
 
 
+#: What an event leaves the motion to do next: go on with the next event, rest (the robot is
+#: at rest under v), end the interval (its time is used up), or fly off into free space now.
+_GO, _REST, _END, _FLY = range(4)
+
+
+def _edge_event(world: World, contact: Contact, v_angle: float, p, t: float, duration: float,
+                pts):
+    """On an edge: break contact, stick, or slide (to its end vertex, or until `duration`).
+    Returns (position, time, contact, what next)."""
+    g = world.edge_arrays
+    e = world.edges[contact.index]
+    alpha = world.friction_angle
+    mode = contact_mode(v_angle, e, alpha)
+    if mode == BREAK:
+        return p, t, None, _GO
+    if mode == STICK:
+        return p, t, contact, _REST
+    speed = math.hypot(*sliding_velocity(v_angle, e, alpha))
+    if speed <= 1e-12:
+        return p, t, contact, _REST
+    sign = 1 if mode == SLIDE_FORWARD else -1
+    p, t, at_end = _slide(g, e, sign, speed, p, t, duration - t, duration, pts)
+    if not at_end:
+        return p, t, contact, _END
+    return p, t, Contact("vertex", g.vertex_at_b[e.index] if sign > 0 else g.vertex_at_a[e.index]), _GO
+
+
+def _vertex_event(world: World, contact: Contact, v_angle: float, p, t: float, duration: float,
+                  pts):
+    """At a vertex: stick, slide out along an edge (`vertex_decision`), or leave it (_FLY)."""
+    what, arg = vertex_decision(world, contact.index, v_angle)
+    if what == "stick":
+        return p, t, contact, _REST
+    if what != "slide":
+        return p, t, None, _FLY
+    g = world.edge_arrays
+    eidx, sign = arg
+    e = world.edges[eidx]
+    speed = math.hypot(*sliding_velocity(v_angle, e, world.friction_angle))
+    p, t, at_end = _slide(g, e, sign, speed, p, t, duration - t, duration, pts)
+    if not at_end:
+        return p, t, Contact("edge", eidx), _END
+    return p, t, Contact("vertex", g.vertex_at_b[eidx] if sign > 0 else g.vertex_at_a[eidx]), _GO
+
+
+def _flight(world: World, v_angle: float, p, t: float, duration: float, pts):
+    """Free flight until `duration` or the first edge hit: (position, time, contact, ended)."""
+    g = world.edge_arrays
+    remaining = duration - t
+    s, eidx, et = ray_cast(world, p, v_angle)
+    if s >= remaining:
+        p = (p[0] + math.cos(v_angle) * remaining, p[1] + math.sin(v_angle) * remaining)
+        pts.append((duration, p[0], p[1]))
+        return p, duration, None, True
+    e = world.edges[eidx]
+    p = (e.a[0] + et * (e.b[0] - e.a[0]), e.a[1] + et * (e.b[1] - e.a[1]))
+    t += s
+    pts.append((t, p[0], p[1]))
+    if et * e.length <= g.eps:
+        contact = Contact("vertex", g.vertex_at_a[eidx])
+        p = tuple(world.vertices[contact.index].point)
+    elif (1.0 - et) * e.length <= g.eps:
+        contact = Contact("vertex", g.vertex_at_b[eidx])
+        p = tuple(world.vertices[contact.index].point)
+    else:
+        contact = Contact("edge", eidx)
+    return p, t, contact, False
+
+
 def _advance(world: World, position, contact: Contact | None, v_angle: float, duration: float,
              break_on_contact: bool = False):
     """Exact motion for `duration` under constant v.
@@ -111,75 +180,28 @@ def _advance(world: World, position, contact: Contact | None, v_angle: float, du
     `break_on_contact` the motion also ends early, right after free flight makes a new contact
     (so that a nature can re-decide at every contact).
     """
-    g = world.edge_arrays
-    alpha = world.friction_angle
     p = (float(position[0]), float(position[1]))
     if contact is None:
         contact = locate_contact(world, p)
     t = 0.0
     pts = [(0.0, p[0], p[1])]
-    v = (math.cos(v_angle), math.sin(v_angle))
     events = 0
     while t < duration:
         events += 1
         if events > MAX_EVENTS:
             return pts, contact, True
-        remaining = duration - t
-        if contact is not None and contact.kind == "edge":
-            e = world.edges[contact.index]
-            mode = contact_mode(v_angle, e, alpha)
-            if mode == BREAK:
-                contact = None
-                continue
-            if mode == STICK:
+        if contact is not None:
+            event = _edge_event if contact.kind == "edge" else _vertex_event
+            p, t, contact, then = event(world, contact, v_angle, p, t, duration, pts)
+            if then == _REST:
                 return pts, contact, True
-            w = sliding_velocity(v_angle, e, alpha)
-            speed = math.hypot(*w)
-            if speed <= 1e-12:
-                return pts, contact, True
-            sign = 1 if mode == SLIDE_FORWARD else -1
-            p, t, at_end = _slide(g, e, sign, speed, p, t, remaining, duration, pts)
-            if not at_end:
+            if then == _END:
                 break
-            contact = Contact("vertex", g.vertex_at_b[e.index] if sign > 0 else g.vertex_at_a[e.index])
-            continue
-        if contact is not None and contact.kind == "vertex":
-            what, arg = vertex_decision(world, contact.index, v_angle)
-            if what == "stick":
-                return pts, contact, True
-            if what == "slide":
-                eidx, sign = arg
-                e = world.edges[eidx]
-                w = sliding_velocity(v_angle, e, alpha)
-                speed = math.hypot(*w)
-                p, t, at_end = _slide(g, e, sign, speed, p, t, remaining, duration, pts)
-                if not at_end:
-                    contact = Contact("edge", eidx)
-                    break
-                contact = Contact("vertex", g.vertex_at_b[eidx] if sign > 0 else g.vertex_at_a[eidx])
+            if then == _GO:
                 continue
-            contact = None  # leaves into free space
-            s, eidx, et = ray_cast(world, p, v_angle)
-        else:
-            s, eidx, et = ray_cast(world, p, v_angle)
-        # free flight
-        if s >= remaining:
-            p = (p[0] + v[0] * remaining, p[1] + v[1] * remaining)
-            t = duration
-            pts.append((t, p[0], p[1]))
+        p, t, contact, ended = _flight(world, v_angle, p, t, duration, pts)
+        if ended:
             break
-        e = world.edges[eidx]
-        p = (e.a[0] + et * (e.b[0] - e.a[0]), e.a[1] + et * (e.b[1] - e.a[1]))
-        t += s
-        pts.append((t, p[0], p[1]))
-        if et * e.length <= g.eps:
-            contact = Contact("vertex", g.vertex_at_a[eidx])
-            p = tuple(world.vertices[contact.index].point)
-        elif (1.0 - et) * e.length <= g.eps:
-            contact = Contact("vertex", g.vertex_at_b[eidx])
-            p = tuple(world.vertices[contact.index].point)
-        else:
-            contact = Contact("edge", eidx)
         if break_on_contact:
             return pts, contact, False
     # At the end of the interval the robot may be at rest without having used an event.

@@ -96,8 +96,28 @@ def simulation_time_limit(world: World, u: float, reachable: BaseGeometry) -> fl
 
 def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, plan: ReachPlan,
                       *, runs_per_step: int = 1000, seed: int = 0) -> ReachPlan:
+    """The plan with `verification` filled in after (a) and (b), or `VerificationFailed`."""
     tol = containment_tolerance(world)
-    steps = plan.steps
+    checks = _exact_checks(start, goal, plan.steps, tol)
+    rng = np.random.default_rng(seed)
+    per = max(1, math.ceil(max(runs_per_step, 1) / len(NATURES)))
+    totals = {n: {"runs": 0, "successes": 0} for n in NATURES}
+    sim_steps = [_simulate_step(world, i, s, per, rng, totals) for i, s in enumerate(plan.steps)]
+    verification = dict(plan.verification)
+    verification.update({
+        "exact": {"tolerance": tol, "method": "within(buffer(tolerance))",
+                  "checks": len(checks), "passed": sum(c["ok"] for c in checks)},
+        "simulation": {"simulator": "mplan.runtime.compliant.simulate",
+                       "runs_per_step": per * len(NATURES), "per_nature": totals,
+                       "steps": sim_steps,
+                       "runs": sum(t["runs"] for t in totals.values()),
+                       "successes": sum(t["successes"] for t in totals.values())},
+    })
+    return replace(plan, verification=verification)
+
+
+def _exact_checks(start: BaseGeometry, goal: BaseGeometry, steps, tol: float) -> list[dict]:
+    """(a): the containments of the plan's sets, in order; raises at the first that fails."""
     checks: list[dict] = []
 
     def check(name: str, ok: bool, step: int | None):
@@ -122,69 +142,54 @@ def verify_reach_plan(world: World, start: BaseGeometry, goal: BaseGeometry, pla
         last = len(steps) - 1
         check("last subgoal inside the goal", _within(steps[-1].subgoal, goal, tol), last)
         check("last terminal set inside the goal", _within(steps[-1].terminal_set, goal, tol), last)
+    return checks
 
-    # (b) simulation
-    rng = np.random.default_rng(seed)
-    per = max(1, math.ceil(max(runs_per_step, 1) / len(NATURES)))
+
+def _simulate_step(world: World, i: int, s, per: int, rng: np.random.Generator,
+                   totals: dict) -> dict:
+    """(b) for step `i`: `per` runs of every nature from its start set (adding to `totals`);
+    its record, or `VerificationFailed` naming a run that did not end in the subgoal."""
     sim_tol = max(1e-6 * world.size, 100 * world.tolerance)
-    sim_steps = []
-    totals = {n: {"runs": 0, "successes": 0} for n in NATURES}
-    for i, s in enumerate(steps):
-        step_rec = {"step": i + 1, "direction_deg": round(math.degrees(s.direction_rad), 9),
-                    "termination": s.termination, "natures": {}}
+    step_rec = {"step": i + 1, "direction_deg": round(math.degrees(s.direction_rad), 9),
+                "termination": s.termination, "natures": {}}
+    trigger = None
+    if s.termination == "sense":
+        polys, _, _ = split_geometry(s.subgoal)
+        trigger = sense_trigger(world, shapely.union_all(polys), s.reachable)
+        if trigger.is_empty:
+            raise VerificationFailed(f"step {i + 1}: the sense trigger set is empty")
+    target = s.subgoal.buffer(sim_tol)
+    shapely.prepare(target)
+    time_limit = simulation_time_limit(world, s.direction_rad, s.reachable)
+    step_rec["time_limit"] = time_limit
+    for nature in NATURES:
+        starts = sample_points(s.start_set, per, rng)
+        if len(starts) == 0:
+            raise VerificationFailed(f"step {i + 1}: empty start set")
+        res = compliant.simulate(world, starts, s.direction_rad, nature=nature, rng=rng,
+                                 stop=trigger, max_time=time_limit)
+        inside = shapely.intersects_xy(target, res.final_positions[:, 0],
+                                       res.final_positions[:, 1])
         if s.termination == "sense":
-            polys, _, _ = split_geometry(s.subgoal)
-            trigger = sense_trigger(world, shapely.union_all(polys), s.reachable)
-            if trigger.is_empty:
-                raise VerificationFailed(f"step {i + 1}: the sense trigger set is empty")
-            target = s.subgoal.buffer(sim_tol)
+            ok = np.asarray(res.touched, bool) & inside
         else:
-            trigger = None
-            target = s.subgoal.buffer(sim_tol)
-        shapely.prepare(target)
-        time_limit = simulation_time_limit(world, s.direction_rad, s.reachable)
-        step_rec["time_limit"] = time_limit
-        for nature in NATURES:
-            starts = sample_points(s.start_set, per, rng)
-            if len(starts) == 0:
-                raise VerificationFailed(f"step {i + 1}: empty start set")
-            res = compliant.simulate(world, starts, s.direction_rad, nature=nature, rng=rng,
-                                     stop=trigger, max_time=time_limit)
-            inside = shapely.intersects_xy(target, res.final_positions[:, 0],
-                                           res.final_positions[:, 1])
-            if s.termination == "sense":
-                ok = np.asarray(res.touched, bool) & inside
-            else:
-                # Stopped inside the subgoal: a stick command ends only when the robot stops
-                # (the planner rejects steps on which nature could keep it sliding for ever).
-                ok = inside & np.asarray(res.stuck, bool)
-            n_ok = int(ok.sum())
-            step_rec["natures"][nature] = {"runs": len(starts), "successes": n_ok,
-                                           "ended_stuck": int(np.sum(ok & res.stuck))}
-            step_rec["longest_time"] = max(step_rec.get("longest_time", 0.0), float(np.max(res.times)))
-            totals[nature]["runs"] += len(starts)
-            totals[nature]["successes"] += n_ok
-            if n_ok != len(starts):
-                bad = starts[~ok][0]
-                fin = res.final_positions[~ok][0]
-                raise VerificationFailed(
-                    f"simulation failed at step {i + 1} (direction "
-                    f"{math.degrees(s.direction_rad):g} deg, {s.termination}, nature {nature}): "
-                    f"{len(starts) - n_ok} of {len(starts)} runs did not end in the subgoal, e.g. "
-                    f"from ({bad[0]:g}, {bad[1]:g}) it ended at ({fin[0]:g}, {fin[1]:g})")
-        sim_steps.append(step_rec)
-
-    verification = dict(plan.verification)
-    verification.update({
-        "exact": {"tolerance": tol, "method": "within(buffer(tolerance))",
-                  "checks": len(checks), "passed": sum(c["ok"] for c in checks)},
-        "simulation": {"simulator": "mplan.runtime.compliant.simulate",
-                       "runs_per_step": per * len(NATURES), "per_nature": totals,
-                       "steps": sim_steps,
-                       "runs": sum(t["runs"] for t in totals.values()),
-                       "successes": sum(t["successes"] for t in totals.values())},
-    })
-    return replace(plan, verification=verification)
+            # Stopped inside the subgoal: a stick command ends only when the robot stops
+            # (the planner rejects steps on which nature could keep it sliding for ever).
+            ok = inside & np.asarray(res.stuck, bool)
+        n_ok = int(ok.sum())
+        step_rec["natures"][nature] = {"runs": len(starts), "successes": n_ok,
+                                       "ended_stuck": int(np.sum(ok & res.stuck))}
+        step_rec["longest_time"] = max(step_rec.get("longest_time", 0.0), float(np.max(res.times)))
+        totals[nature]["runs"] += len(starts)
+        totals[nature]["successes"] += n_ok
+        if n_ok != len(starts):
+            bad, fin = starts[~ok][0], res.final_positions[~ok][0]
+            raise VerificationFailed(
+                f"simulation failed at step {i + 1} (direction "
+                f"{math.degrees(s.direction_rad):g} deg, {s.termination}, nature {nature}): "
+                f"{len(starts) - n_ok} of {len(starts)} runs did not end in the subgoal, e.g. "
+                f"from ({bad[0]:g}, {bad[1]:g}) it ended at ({fin[0]:g}, {fin[1]:g})")
+    return step_rec
 
 
 def verify_execution(program: Program, *, runs_per_nature: int = EXECUTION_RUNS_PER_NATURE,
