@@ -21,6 +21,10 @@ Within one interval of constant v the motion is exact: ray casting against all e
 sliding to the end vertex, vertex decision, and so on until the interval's time is used up or
 the robot sticks. Only this module's own state (position + contact) is carried between
 intervals.
+
+Runs under a nature (`nature.Nature`) move only by `Run.interval`, the one driver shared by the
+verifier's `simulate` and the scripts' `simulator.Simulator.move`; they differ only in their
+clocks (see `Interval`). The contact rules at a point are in `contact`.
 """
 
 from __future__ import annotations
