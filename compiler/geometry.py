@@ -1,8 +1,8 @@
 """Model shapes -> shapely geometry, and the scene's `World` for the solvers.
 
-Discs become regular polygons: circumscribed (`outer=True`, a superset, for start regions,
-so a plan for the polygon covers the disc) or inscribed (`outer=False`, a subset, for goals,
-so reaching the polygon reaches the disc).
+Discs become regular polygons (`DiscShape.vertices`): circumscribed (`outer=True`, a superset,
+for start regions, so a plan for the polygon covers the disc) or inscribed (`outer=False`, a
+subset, for goals, so reaching the polygon reaches the disc).
 """
 
 from __future__ import annotations
@@ -15,9 +15,7 @@ from shapely.ops import unary_union
 
 from mplan.runtime.world import World
 
-from .model import BoxShape, DiscShape, GoalEdge, GoalRegion, PointShape, PolygonShape, Scene, Task
-
-DISC_SEGMENTS = 64
+from .model import GoalEdge, GoalRegion, Scene, Task
 
 
 def snap_grid(world: World) -> float:
@@ -34,22 +32,18 @@ def containment_tolerance(world: World) -> float:
     return 1e3 * snap_grid(world)
 
 
-def disc_polygon(cx: float, cy: float, r: float, *, outer: bool, n: int = DISC_SEGMENTS) -> Polygon:
-    rr = r / math.cos(math.pi / n) if outer else r
-    return Polygon([(cx + rr * math.cos(2 * math.pi * k / n), cy + rr * math.sin(2 * math.pi * k / n))
-                    for k in range(n)])
-
-
 def shape_geometry(shape, *, outer: bool) -> BaseGeometry:
-    if isinstance(shape, PointShape):
-        return Point(shape.point.xy)
-    if isinstance(shape, BoxShape):
-        return Polygon(shape.corners)
-    if isinstance(shape, PolygonShape):
-        return Polygon(shape.coords)
-    if isinstance(shape, DiscShape):
-        return disc_polygon(shape.center.x, shape.center.y, shape.radius.value, outer=outer)
-    raise TypeError(f"not a shape: {shape!r}")
+    """The shape as shapely geometry: a Point, or the Polygon of its vertices (a disc's
+    circumscribed polygon if `outer`, else its inscribed one)."""
+    coords = shape.vertices(outer=outer)
+    return Polygon(coords) if shape.has_area else Point(coords[0])
+
+
+def _obstacle_ring(shape) -> tuple[tuple[float, float], ...]:
+    """The obstacle's vertices as the World stores them (a point stays one point)."""
+    if not shape.has_area:
+        return shape.vertices()
+    return tuple(shape_geometry(shape, outer=True).exterior.coords)[:-1]
 
 
 def scene_world(scene: Scene) -> World:
@@ -57,9 +51,7 @@ def scene_world(scene: Scene) -> World:
     x1, y1 = scene.bounds.corners[2]
     return World(
         bounds=(x0, y0, x1, y1),
-        obstacles=tuple((o.name.text, tuple(shape_geometry(o.shape, outer=True).exterior.coords)[:-1]
-                         if not isinstance(o.shape, PointShape) else (o.shape.point.xy,))
-                        for o in scene.obstacles),
+        obstacles=tuple((o.name.text, _obstacle_ring(o.shape)) for o in scene.obstacles),
         friction_coefficient=scene.mu,
         control_error=scene.theta,
         sensing_error=scene.epsilon,

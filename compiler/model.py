@@ -62,11 +62,40 @@ class Point:
 
 
 # ---- shapes -------------------------------------------------------------------------------
+# Each shape answers the questions the checks and the geometry ask of every shape (its points,
+# its lengths, its vertices, a key of its geometry), so no caller dispatches on its type.
+
+#: The sides of the regular polygon a disc becomes for the solvers.
+DISC_SEGMENTS = 64
+
 
 @dataclass(frozen=True)
 class PointShape:
     point: Point
     span: Span
+
+    #: whether the shape encloses an area (a point does not, so it cannot be an obstacle)
+    has_area = False
+
+    def written_points(self) -> tuple[Point, ...]:
+        """The points written in the file (their coordinates are range-checked at each)."""
+        return (self.point,)
+
+    def lengths(self) -> tuple[Number, ...]:
+        """The written lengths (a disc's radius)."""
+        return ()
+
+    def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
+        """The shape as coordinates: the point itself (`outer` matters only for discs)."""
+        return (self.point.xy,)
+
+    def collapsed(self) -> bool:
+        """A box of zero width or height, or a disc of no positive radius."""
+        return False
+
+    def key(self) -> tuple:
+        """The geometry without spans: equal keys, equal geometry."""
+        return ("point", self.point.xy)
 
 
 @dataclass(frozen=True)
@@ -75,11 +104,28 @@ class BoxShape:
     high: Point
     span: Span
 
+    has_area = True
+
     @property
     def corners(self) -> tuple[tuple[float, float], ...]:
         x0, x1 = sorted((self.low.x, self.high.x))
         y0, y1 = sorted((self.low.y, self.high.y))
         return ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+
+    def written_points(self) -> tuple[Point, ...]:
+        return (self.low, self.high)
+
+    def lengths(self) -> tuple[Number, ...]:
+        return ()
+
+    def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
+        return self.corners
+
+    def collapsed(self) -> bool:
+        return self.low.x == self.high.x or self.low.y == self.high.y
+
+    def key(self) -> tuple:
+        return ("box", self.corners)
 
 
 @dataclass(frozen=True)
@@ -87,9 +133,26 @@ class PolygonShape:
     points: tuple[Point, ...]
     span: Span
 
+    has_area = True
+
     @property
     def coords(self) -> tuple[tuple[float, float], ...]:
         return tuple(p.xy for p in self.points)
+
+    def written_points(self) -> tuple[Point, ...]:
+        return self.points
+
+    def lengths(self) -> tuple[Number, ...]:
+        return ()
+
+    def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
+        return self.coords
+
+    def collapsed(self) -> bool:
+        return False  # a polygon's degeneracy needs geometry: checks.geometry.polygon_problem
+
+    def key(self) -> tuple:
+        return ("polygon", self.coords)
 
 
 @dataclass(frozen=True)
@@ -97,6 +160,31 @@ class DiscShape:
     center: Point
     radius: Number
     span: Span
+
+    has_area = True
+
+    def written_points(self) -> tuple[Point, ...]:
+        return (self.center,)
+
+    def lengths(self) -> tuple[Number, ...]:
+        return (self.radius,)
+
+    def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
+        """A regular DISC_SEGMENTS-gon: circumscribed (`outer`, a superset, for starts and
+        obstacles, so a plan for the polygon covers the disc) or inscribed (a subset, for
+        goals, so reaching the polygon reaches the disc)."""
+        n = DISC_SEGMENTS
+        cx, cy = self.center.xy
+        r = self.radius.value
+        rr = r / math.cos(math.pi / n) if outer else r
+        return tuple((cx + rr * math.cos(2 * math.pi * k / n), cy + rr * math.sin(2 * math.pi * k / n))
+                     for k in range(n))
+
+    def collapsed(self) -> bool:
+        return self.radius.value <= 0
+
+    def key(self) -> tuple:
+        return ("disc", self.center.xy, self.radius.value)
 
 
 Shape = PointShape | BoxShape | PolygonShape | DiscShape

@@ -18,7 +18,7 @@ from mplan.runtime.world import (
 
 from ..diagnostics import Diagnostic
 from ..geometry import scene_world, shape_geometry
-from ..model import BoxShape, DiscShape, GoalEdge, GoalRegion, PlanFile, PointShape, PolygonShape
+from ..model import BoxShape, DiscShape, GoalEdge, GoalRegion, PlanFile, PolygonShape
 from . import Rule, rule
 from .values import MAX_COORDINATE, shape_in_range, shapes
 
@@ -87,11 +87,6 @@ class Polygons(Rule):
                 yield Diagnostic(code, f"{what} {msg}", shape.span)
 
 
-def _finite(shape) -> bool:
-    """Finite and within the coordinate range (values.py reports the others)."""
-    return shape_in_range(shape)
-
-
 def scene_numbers_usable(scene) -> bool:
     """The scene's physical numbers are finite, so a World can be built from it."""
     eps = scene.sensing_error.value if scene.sensing_error is not None else 0.0
@@ -99,15 +94,11 @@ def scene_numbers_usable(scene) -> bool:
 
 
 def valid_shape(shape) -> bool:
-    if not _finite(shape):
+    """In range, and a polygon with area, a box with width and height, a disc with a positive
+    radius, or a point (the other rules report the rest)."""
+    if not shape_in_range(shape) or shape.collapsed():
         return False
-    if isinstance(shape, PolygonShape):
-        return polygon_problem(shape.coords) is None
-    if isinstance(shape, BoxShape):
-        return shape.low.x != shape.high.x and shape.low.y != shape.high.y
-    if isinstance(shape, DiscShape):
-        return shape.radius.value > 0
-    return True
+    return not isinstance(shape, PolygonShape) or polygon_problem(shape.coords) is None
 
 
 def _outside_box(shape, box: BoxShape, tol: float) -> bool:
@@ -121,21 +112,10 @@ def _outside_box(shape, box: BoxShape, tol: float) -> bool:
         slack = RELATIVE_TOLERANCE * _scale(box.corners)
         return cx - r < x0 - slack or cx + r > x1 + slack or cy - r < y0 - slack or cy + r > y1 + slack
     (x0, y0), _, (x1, y1), _ = box.corners
-    pts = shape.coords if isinstance(shape, PolygonShape) else shape.corners
+    pts = shape.vertices()
     if all(x0 <= x <= x1 and y0 <= y <= y1 for x, y in pts):
         return False  # every vertex inside the (convex) box: the shape is inside
     return shape_geometry(shape, outer=True).difference(Polygon(box.corners)).area > tol
-
-
-def shape_key(shape) -> tuple:
-    """The geometry of a shape without its spans: equal keys, equal geometry."""
-    if isinstance(shape, PointShape):
-        return ("point", shape.point.xy)
-    if isinstance(shape, BoxShape):
-        return ("box", shape.corners)
-    if isinstance(shape, PolygonShape):
-        return ("polygon", shape.coords)
-    return ("disc", shape.center.xy, shape.radius.value)
 
 
 class _SceneGeometry:
@@ -171,7 +151,7 @@ _CACHE_LIMIT = 256
 
 def scene_geometry(scene) -> _SceneGeometry:
     key = (scene.bounds.corners,
-           tuple((o.name.text, shape_key(o.shape)) for o in scene.obstacles))
+           tuple((o.name.text, o.shape.key()) for o in scene.obstacles))
     g = _GEOMETRY_CACHE.get(key)
     if g is None:
         if len(_GEOMETRY_CACHE) >= _CACHE_LIMIT:
@@ -222,7 +202,7 @@ class SceneGeometry(Rule):
             tol = RELATIVE_TOLERANCE * _scale(s.bounds.corners) ** 2
             usable = True
             for o in s.obstacles:
-                if isinstance(o.shape, PointShape) or not valid_shape(o.shape):
+                if not o.shape.has_area or not valid_shape(o.shape):
                     usable = False  # reported by Sizes / Polygons
                     continue
                 if _outside_box(o.shape, s.bounds, tol):
@@ -240,7 +220,7 @@ def _usable_scene(scenes: dict, name: str):
     if (s is None or s.bounds is None or not valid_shape(s.bounds) or not scene_numbers_usable(s)
             or precision_problem(s)):
         return None
-    if not all(valid_shape(o.shape) and not isinstance(o.shape, PointShape) for o in s.obstacles):
+    if not all(valid_shape(o.shape) and o.shape.has_area for o in s.obstacles):
         return None
     return s
 
@@ -286,7 +266,7 @@ class TaskGeometry(Rule):
 
     @staticmethod
     def _start(geo: _SceneGeometry, shape) -> tuple[bool, bool]:
-        key = ("start", shape_key(shape))
+        key = ("start", shape.key())
         if key not in geo.results:
             g = geo.world.to_local(shape_geometry(shape, outer=False))
             outside = g.difference(geo.free_buffer)
@@ -312,7 +292,7 @@ class TaskGeometry(Rule):
 
     @staticmethod
     def _region_outside(geo: _SceneGeometry, shape) -> bool:
-        key = ("region", shape_key(shape))
+        key = ("region", shape.key())
         if key not in geo.results:
             region = geo.world.to_local(shape_geometry(shape, outer=False))
             outside = region.difference(geo.free_buffer)

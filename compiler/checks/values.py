@@ -8,16 +8,7 @@ from math import isfinite
 from mplan.runtime.program import TERMINATIONS
 
 from ..diagnostics import Diagnostic
-from ..model import (
-    Angle,
-    BoxShape,
-    DiscShape,
-    GoalEdge,
-    PlanFile,
-    PointShape,
-    PolygonShape,
-    Task,
-)
+from ..model import Angle, BoxShape, DiscShape, GoalEdge, PlanFile, Task
 from . import Rule, rule
 from .names import did_you_mean
 
@@ -151,13 +142,13 @@ class Sizes(Rule):
 
     def check(self, plan: PlanFile):
         for shape, what in shapes(plan):
-            if isinstance(shape, DiscShape) and shape.radius.value <= 0:
+            if isinstance(shape, DiscShape) and shape.collapsed():
                 yield Diagnostic("E308", f"the radius of {what} is {shape.radius.text}, not positive",
                                  shape.radius.span)
-            if isinstance(shape, PointShape) and what.startswith("obstacle"):
+            if not shape.has_area and what.startswith("obstacle"):
                 yield Diagnostic("E308", f"{what} is a point: an obstacle needs an area",
                                  shape.span, hint="give it a polygon, box or disc shape")
-            if isinstance(shape, BoxShape) and (shape.low.x == shape.high.x or shape.low.y == shape.high.y):
+            if isinstance(shape, BoxShape) and shape.collapsed():
                 yield Diagnostic("E308", f"{what} is a box of zero width or height", shape.span,
                                  hint="give two opposite corners")
 
@@ -167,16 +158,6 @@ class Sizes(Rule):
 #: already 0.125 units, so only very large scenes keep their precision (E415 judges that), and
 #: areas, squared distances and the solvers' products stay far from overflow.
 MAX_COORDINATE = 1e15
-
-
-def _shape_points(shape):
-    if isinstance(shape, PolygonShape):
-        return shape.points
-    if isinstance(shape, BoxShape):
-        return (shape.low, shape.high)
-    if isinstance(shape, DiscShape):
-        return (shape.center,)
-    return (shape.point,)
 
 
 def _point_size(p) -> float:
@@ -199,9 +180,8 @@ def _numbers(plan: PlanFile):
     def shape(sh):
         if sh is None:
             return
-        yield from points(*_shape_points(sh))
-        if isinstance(sh, DiscShape):
-            yield from numbers(sh.radius, length=True)
+        yield from points(*sh.written_points())
+        yield from numbers(*sh.lengths(), length=True)
 
     for s in plan.scenes:
         yield from shape(s.bounds)
@@ -226,9 +206,9 @@ def _numbers(plan: PlanFile):
 def shape_in_range(shape) -> bool:
     """Every coordinate (and radius) of the shape finite and within MAX_COORDINATE: the
     geometry checks judge only such shapes (the others are reported here)."""
-    if any(not _point_size(p) <= MAX_COORDINATE for p in _shape_points(shape)):
+    if any(not _point_size(p) <= MAX_COORDINATE for p in shape.written_points()):
         return False
-    return not isinstance(shape, DiscShape) or abs(shape.radius.value) <= MAX_COORDINATE
+    return all(abs(n.value) <= MAX_COORDINATE for n in shape.lengths())
 
 
 def _short(text: str) -> str:
