@@ -1,49 +1,15 @@
-"""The checker: small lint rules, each registered under the codes it can emit.
+"""The checker: small lint rules in families (one module each), registered in `registry.py`.
 
-`check(plan_file)` runs every rule and returns all diagnostics, sorted by position. Rules
-never raise on odd input: a rule that meets something it cannot judge says nothing and
-leaves it to the rule whose job it is.
+`check(plan_file)` runs every rule and returns all diagnostics, sorted by position. Importing a
+family registers its rules; this package imports them all, so `check` sees every rule.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from . import geometry, names, parts, planning, tasknames, values
+from .registry import check
 
-from ..diagnostics import CODES, Diagnostic
-from ..model import PlanFile
+#: the rule families (importing one registers its rules; `registry.RULES` keeps their order)
+FAMILIES = (geometry, names, parts, planning, tasknames, values)
 
-RULES: list[type[Rule]] = []
-
-
-class Rule:
-    """A lint rule. Subclasses set `codes` and implement `check`."""
-
-    codes: tuple[str, ...] = ()
-
-    def check(self, plan: PlanFile) -> Iterable[Diagnostic]:  # pragma: no cover - interface
-        raise NotImplementedError
-
-
-def rule(cls: type[Rule]) -> type[Rule]:
-    """Register a rule class; its codes must be documented in the registry."""
-    for code in cls.codes:
-        assert code in CODES, f"{cls.__name__} emits undocumented code {code}"
-    RULES.append(cls)
-    return cls
-
-
-def check(plan: PlanFile) -> list[Diagnostic]:
-    out: list[Diagnostic] = []
-    for cls in RULES:
-        out.extend(_checked(cls(), plan))
-    return sorted(out, key=Diagnostic.sort_key)
-
-
-def _checked(r: Rule, plan: PlanFile) -> Iterator[Diagnostic]:
-    for d in r.check(plan):
-        assert d.code in r.codes, f"{type(r).__name__} emitted {d.code} outside its codes"
-        yield d
-
-
-# Importing the rule families registers them.
-from . import geometry, names, parts, planning, tasknames, values  # noqa: E402,F401
+__all__ = ["FAMILIES", "check"]

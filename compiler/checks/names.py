@@ -6,7 +6,7 @@ import difflib
 
 from ..diagnostics import Diagnostic
 from ..model import GoalRegion, PlanFile, Task
-from . import Rule, rule
+from .registry import Rule, rule
 
 
 def did_you_mean(name: str, candidates) -> str | None:

@@ -10,8 +10,8 @@ from shapely.geometry import Point, Polygon
 from ..diagnostics import Diagnostic
 from ..model import PlanFile
 from ..solvers import part_tolerance
-from . import Rule, rule
 from .geometry import RELATIVE_TOLERANCE, polygon_problem
+from .registry import Rule, rule
 from .values import shape_in_range
 
 

@@ -11,7 +11,7 @@ import math
 from ..diagnostics import Diagnostic
 from ..model import PlanFile, Scene, Task
 from ..solvers.preimage import MAX_DIRECTIONS
-from . import Rule, rule
+from .registry import Rule, rule
 
 
 def _angles_in_range(scene: Scene) -> tuple[float, float] | None:

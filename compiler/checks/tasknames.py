@@ -13,7 +13,7 @@ import sys
 
 from ..diagnostics import Diagnostic
 from ..model import PlanFile
-from . import Rule, rule
+from .registry import Rule, rule
 
 #: Top-level packages a generated script imports outside the standard library: mplan.runtime
 #: and its dependencies (a test checks this against what a script actually loads).

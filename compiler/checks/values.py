@@ -9,8 +9,8 @@ from mplan.runtime.program import TERMINATIONS
 
 from ..diagnostics import Diagnostic
 from ..model import Angle, BoxShape, DiscShape, GoalEdge, PlanFile, Task
-from . import Rule, rule
 from .names import did_you_mean
+from .registry import Rule, rule
 
 KNOWN_UNITS = ("unitless", "mm", "cm", "m", "in", "ft", "um")
 

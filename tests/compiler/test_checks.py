@@ -464,3 +464,70 @@ def test_a_scene_too_small_for_its_coordinates_gets_E415_naming_the_limit(scale,
 @pytest.mark.parametrize(("scale", "offset"), [(1, 1e9), (1e-9, 0), (1e-13, 0), (1e3, 1e12)])
 def test_scenes_within_precision_lint_clean(scale, offset):
     assert not lint_text(_chamfer(scale, offset), "ok.plan").diagnostics
+
+
+# ---- the shape classes and the registry ------------------------------------------------------
+
+def _shapes_at(line: int):
+    """One shape of each kind, with spans on the given line."""
+    from mplan.compiler.model import (
+        BoxShape,
+        DiscShape,
+        Number,
+        Point,
+        PointShape,
+        PolygonShape,
+        Span,
+    )
+    sp = Span("a.plan", line, 1, line, 9)
+    p = lambda x, y: Point(x, y, sp)  # noqa: E731
+    return (PointShape(p(1, 2), sp), BoxShape(p(3, 0), p(0, 4), sp),
+            PolygonShape((p(0, 0), p(2, 0), p(1, 1)), sp), DiscShape(p(5, 5), Number(2.0, "2", sp), sp))
+
+
+def test_shape_keys_ignore_spans_and_tell_geometries_apart():
+    here, there = _shapes_at(1), _shapes_at(7)
+    assert [s.key() for s in here] == [s.key() for s in there]
+    assert len({s.key() for s in here}) == 4
+    assert here[1].key() == ("box", ((0, 0), (3, 0), (3, 4), (0, 4)))  # corners sorted
+
+
+def test_shape_points_lengths_and_vertices():
+    point, box, polygon, disc = _shapes_at(1)
+    assert [len(s.written_points()) for s in (point, box, polygon, disc)] == [1, 2, 3, 1]
+    assert [s.lengths() for s in (point, box, polygon)] == [(), (), ()]
+    assert disc.lengths() == (disc.radius,)
+    assert point.vertices() == ((1, 2),) and not point.has_area
+    assert polygon.vertices() == ((0, 0), (2, 0), (1, 1))
+    n = len(disc.vertices())
+    for outer, vertex_r, edge_r in ((True, 2 / math.cos(math.pi / n), 2.0),
+                                    (False, 2.0, 2 * math.cos(math.pi / n))):
+        vs = disc.vertices(outer=outer)
+        assert all(math.isclose(math.dist(v, (5, 5)), vertex_r) for v in vs)
+        mids = [((a[0] + b[0]) / 2, (a[1] + b[1]) / 2) for a, b in zip(vs, vs[1:] + vs[:1], strict=True)]
+        assert all(math.isclose(math.dist(m, (5, 5)), edge_r) for m in mids)
+
+
+def test_collapsed_shapes_are_the_ones_E308_reports():
+    from dataclasses import replace
+
+    point, box, polygon, disc = _shapes_at(1)
+    assert not any(s.collapsed() for s in (point, box, polygon, disc))
+    flat = replace(box, high=replace(box.high, y=box.low.y))
+    dot = replace(disc, radius=replace(disc.radius, value=0.0))
+    assert flat.collapsed() and dot.collapsed()
+    for text in (BASE.replace("box (4, 0) (6, 2)", "box (4, 0) (6, 0)"),
+                 BASE.replace("start point (5, 8)", "start disc (5, 8) 0")):
+        assert "E308" in [d.code for d in lint_text(text, "a.plan").diagnostics]
+
+
+def test_every_rule_class_of_every_family_is_registered_once():
+    import inspect
+
+    from mplan.compiler.checks import FAMILIES
+    from mplan.compiler.checks.registry import RULES, Rule
+
+    defined = [cls for module in FAMILIES for _, cls in inspect.getmembers(module, inspect.isclass)
+               if issubclass(cls, Rule) and cls is not Rule and cls.__module__ == module.__name__]
+    assert sorted(c.__name__ for c in defined) == sorted(c.__name__ for c in RULES)
+    assert len(set(RULES)) == len(RULES) == 20
