@@ -16,6 +16,7 @@ from shapely.geometry import mapping
 from mplan.runtime.program import MotionCommand, Program, Push, Squeeze, step_time_bound
 
 from .diagnostics import Diagnostic
+from .errors import PlanningError, TaskWithoutKind
 from .geometry import goal_geometry, scene_world, start_geometry
 from .lint import LintResult, lint_file
 from .model import PlanFile, Task
@@ -77,23 +78,25 @@ def compile_file(path: str, task: str | None = None, *, samples: int = 10000,
         try:
             compiled.append(compile_task(plan, t, samples=samples, runs_per_step=runs_per_step,
                                          seed=seed))
-        except PlanningFailure as e:
-            failures.append(Diagnostic(e.code, e.message, t.name.span, hint=e.hint))
+        except PlanningError as e:
+            failures.append(planning_diagnostic(e, t))
     return CompileResult(lint, tuple(compiled), lint.diagnostics + tuple(failures))
 
 
-class PlanningFailure(Exception):
-    def __init__(self, code: str, message: str, hint: str | None = None):
-        super().__init__(message)
-        self.code, self.message, self.hint = code, message, hint
+def planning_diagnostic(e: PlanningError, task: Task) -> Diagnostic:
+    """The failure as a diagnostic at the task's name."""
+    plan = "plan" if task.kind == "reach" else f"{task.kind} plan"
+    message = e.describe(task=task.name.text, plan=plan, part=task.part.text if task.part else "")
+    return Diagnostic(e.code, message, task.name.span, hint=e.hint)
 
 
 def compile_task(plan: PlanFile, task: Task, **options) -> CompiledTask:
+    """The task's verified plan; raises a PlanningError when there is none."""
     if task.kind == "reach":
         return _compile_reach(plan, task, **options)
     if task.kind in ("squeeze", "push"):
         return _compile_orient(plan, task, **options)
-    raise PlanningFailure("E204", f"task '{task.name.text}' has no kind")
+    raise TaskWithoutKind()
 
 
 # ---- orient tasks (squeeze, push) ----------------------------------------------------------
@@ -108,31 +111,17 @@ def _compile_orient(plan: PlanFile, task: Task, *, samples: int, seed: int, **_)
     # a stated gripper error is the floor of the margin; without one, the default floor
     floor = 0.0 if task.gripper_error else squeeze_solver.DEFAULT_MARGIN_FLOOR_RAD
     kind = task.kind
-    try:
-        if kind == "push":
-            from .solvers import push as push_solver
-            center = part.center.xy if part.center else None
-            result = push_solver.plan_push(vertices, center=center, gripper_error_rad=gripper_error,
-                                           margin_floor_rad=floor)
-            verified = squeeze_verify.verify_push_plan(vertices, result, center=center,
-                                                       samples=samples, seed=seed)
-        else:
-            result = squeeze_solver.plan_squeeze(vertices, gripper_error_rad=gripper_error,
-                                                 margin_floor_rad=floor)
-            verified = squeeze_verify.verify_squeeze_plan(vertices, result, samples=samples, seed=seed)
-    except squeeze_solver.MarginBelowFloor as e:
-        raise PlanningFailure("E702", f"no verified {kind} plan for task '{task.name.text}': {e}",
-                              hint="state what the gripper can do with `gripper error <angle> "
-                                   "deg` (the margin floor is then that error), or round the "
-                                   "part's coordinates so that features that should be equal "
-                                   "are written equal") from e
-    except squeeze_solver.NoPlan as e:
-        raise PlanningFailure("E700", f"no {kind} plan for task '{task.name.text}': {e}") from e
-    except squeeze_solver.DegeneratePart as e:
-        raise PlanningFailure("E700", f"part '{part.name.text}' cannot be oriented: {e}") from e
-    except squeeze_verify.VerificationFailed as e:
-        raise PlanningFailure("E701", f"the {kind} plan for task '{task.name.text}' failed "
-                                      f"verification: {e}") from e
+    if kind == "push":
+        from .solvers import push as push_solver
+        center = part.center.xy if part.center else None
+        result = push_solver.plan_push(vertices, center=center, gripper_error_rad=gripper_error,
+                                       margin_floor_rad=floor)
+        verified = squeeze_verify.verify_push_plan(vertices, result, center=center,
+                                                   samples=samples, seed=seed)
+    else:
+        result = squeeze_solver.plan_squeeze(vertices, gripper_error_rad=gripper_error,
+                                             margin_floor_rad=floor)
+        verified = squeeze_verify.verify_squeeze_plan(vertices, result, samples=samples, seed=seed)
     step_type = Push if kind == "push" else Squeeze
     program = Program(
         task=task.name.text, kind=kind,
@@ -167,29 +156,23 @@ def _compile_reach(plan: PlanFile, task: Task, *, runs_per_step: int, seed: int,
     world = scene_world(scene).localized()  # plan, verify and run in the scene's local frame
     start_abs, goal_abs = start_geometry(task), goal_geometry(task)
     start, goal = world.to_local(start_abs), world.to_local(goal_abs)
-    try:
-        if task.direction_count() > preimage.MAX_DIRECTIONS:  # refused before it is built
-            preimage.refuse_directions(task.direction_count())
-        result = _zero_step_plan(world, start, goal) or preimage.plan_reach(
-            world, start, goal, directions_rad=task.direction_angles(),
-            max_steps=task.step_limit(), termination=task.termination())
-        verified = reach_verify.verify_reach_plan(world, start, goal, result,
-                                                  runs_per_step=runs_per_step, seed=seed)
-        program = Program(
-            task=task.name.text, kind="reach",
-            steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable,
-                                      step_time_bound(rec["longest_time"], world.size))
-                        for s, rec in zip(verified.steps,
-                                          verified.verification["simulation"]["steps"],
-                                          strict=True)),
-            world=world, start=start, goal=goal, verification=verified.verification,
-        )
-        execution = reach_verify.verify_execution(program, seed=seed)
-    except preimage.NoPlan as e:
-        raise PlanningFailure("E700", f"no plan for task '{task.name.text}': {e}") from e
-    except reach_verify.VerificationFailed as e:
-        raise PlanningFailure("E701", f"the plan for task '{task.name.text}' failed "
-                                      f"verification: {e}") from e
+    if task.direction_count() > preimage.MAX_DIRECTIONS:  # refused before it is built
+        preimage.refuse_directions(task.direction_count())
+    result = _zero_step_plan(world, start, goal) or preimage.plan_reach(
+        world, start, goal, directions_rad=task.direction_angles(),
+        max_steps=task.step_limit(), termination=task.termination())
+    verified = reach_verify.verify_reach_plan(world, start, goal, result,
+                                              runs_per_step=runs_per_step, seed=seed)
+    program = Program(
+        task=task.name.text, kind="reach",
+        steps=tuple(MotionCommand(s.direction_rad, s.termination, s.subgoal, s.reachable,
+                                  step_time_bound(rec["longest_time"], world.size))
+                    for s, rec in zip(verified.steps,
+                                      verified.verification["simulation"]["steps"],
+                                      strict=True)),
+        world=world, start=start, goal=goal, verification=verified.verification,
+    )
+    execution = reach_verify.verify_execution(program, seed=seed)
     verified = replace(verified, verification={**verified.verification, "execution": execution})
     program = replace(program, verification=verified.verification)
     document = {

@@ -19,6 +19,7 @@ import numpy as np
 
 from mplan.runtime.squeeze_physics import REL_TOL, TWO_PI
 
+from ..errors import MarginBelowFloor, NoPlan
 from .part_model import PartModel
 from .support_function import SqueezeFunction
 
@@ -42,23 +43,6 @@ _BISECT_ITERS = 44  # interval halvings: T/4 * 2**-44 < 1e-13 rad
 #: The smallest robustness margin a plan may have unless the task states its gripper error:
 #: no gripper, part or camera distinguishes orientations closer than a hundredth of a degree.
 DEFAULT_MARGIN_FLOOR_RAD = math.radians(0.01)
-
-
-class NoPlan(Exception):
-    """No plan satisfies the request; the message says why (e.g. the best margin)."""
-
-    def __init__(self, message: str, best_margin_rad: float | None = None,
-                 best_steps: int | None = None):
-        super().__init__(message)
-        self.best_margin_rad, self.best_steps = best_margin_rad, best_steps
-
-
-class MarginBelowFloor(NoPlan):
-    """Every plan's margin is below the physical floor: it would exploit rounding."""
-
-    def __init__(self, message: str, best_margin_rad: float, best_steps: int, floor_rad: float):
-        super().__init__(message, best_margin_rad, best_steps)
-        self.floor_rad = floor_rad
 
 
 @dataclass(frozen=True)

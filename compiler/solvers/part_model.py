@@ -17,6 +17,7 @@ import numpy as np
 from mplan.runtime.squeeze_physics import REL_TOL
 from mplan.runtime.squeeze_physics import convex_hull as physics_convex_hull
 
+from ..errors import DegeneratePart
 from .part_tolerance import (
     EXACT_SYMMETRY,
     PartTolerance,
@@ -37,10 +38,6 @@ __all__ = [
     "PartModel",
     "part_model",
 ]
-
-
-class DegeneratePart(ValueError):
-    """The part has fewer than three non-collinear vertices or zero area."""
 
 
 def as_points(vertices) -> np.ndarray:

@@ -34,6 +34,7 @@ from mplan.runtime.mechanics import possible_slide_directions
 from mplan.runtime.program import TERMINATIONS
 from mplan.runtime.world import World
 
+from ..errors import NoPlan, PlanningBudgetExceeded
 from ..geometry import containment_tolerance
 from .arrangement import ArrangementTooLarge
 from .backprojection import strong_backprojection
@@ -78,14 +79,6 @@ class MoveStep:
 class ReachPlan:
     steps: tuple[MoveStep, ...]
     verification: dict = field(default_factory=dict)
-
-
-class NoPlan(Exception):
-    """No plan within the step limit; the message says why in terms of the scene."""
-
-
-class PlanningBudgetExceeded(NoPlan):
-    """Planning stopped at a work budget; the message names the budget and the likely cause."""
 
 
 # --------------------------------------------------------------------------------------------

@@ -42,6 +42,7 @@ from mplan.runtime.program import Program
 from mplan.runtime.scripting import run_program
 from mplan.runtime.world import World
 
+from ..errors import VerificationFailed
 from ..geometry import containment_tolerance
 from ..solvers.backprojection import split_geometry
 from ..solvers.preimage import ReachPlan, sense_trigger
@@ -54,10 +55,6 @@ EXECUTION_RUNS_PER_NATURE = 3
 #: Motions slower than this (in units of the commanded speed) are simulated as if this fast:
 #: a run of such a step that has not ended within the limit fails verification.
 MIN_SIMULATED_SPEED = 1e-3
-
-
-class VerificationFailed(Exception):
-    pass
 
 
 def sample_points(geom: BaseGeometry, n: int, rng: np.random.Generator) -> np.ndarray:

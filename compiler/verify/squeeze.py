@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from mplan.compiler.errors import VerificationFailed
 from mplan.compiler.solvers.orient_search import SqueezePlan
 from mplan.compiler.solvers.part_model import PartModel, part_model
 from mplan.compiler.solvers.squeeze import WidthFunction
@@ -40,10 +41,6 @@ __all__ = ["VerificationFailed", "verify_squeeze_plan", "verify_push_plan", "pro
 SIM_TOL = 1e-6
 #: Agreement required in the exact check (rad).
 EXACT_TOL = 1e-7
-
-
-class VerificationFailed(Exception):
-    """A plan failed verification; the message says which check and how."""
 
 
 def _wrap(d, t):
