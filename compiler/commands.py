@@ -292,9 +292,9 @@ class _Progress:
 def cmd_backproject(args) -> int:
     from shapely.geometry import mapping
 
-    from .geometry import goal_geometry, scene_world
     from .lint import lint_file
     from .solvers.backprojection import ArrangementTooLarge, strong_backprojection
+    from .world_build import goal_geometry, scene_world
 
     if not os.path.isfile(args.file):
         print(f"mplan: error: no such file: {args.file}", file=sys.stderr)

@@ -17,9 +17,9 @@ from mplan.runtime.program import MotionCommand, Program, Push, Squeeze, step_ti
 
 from .diagnostics import Diagnostic
 from .errors import PlanningError, TaskWithoutKind
-from .geometry import goal_geometry, scene_world, start_geometry
 from .lint import LintResult, lint_file
 from .model import PlanFile, Task
+from .world_build import goal_geometry, scene_world, start_geometry
 
 PLAN_FORMAT = "mplan-plan/1"
 

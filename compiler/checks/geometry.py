@@ -17,8 +17,8 @@ from mplan.runtime.world import (
 )
 
 from ..diagnostics import Diagnostic
-from ..geometry import scene_world, shape_geometry
 from ..model import BoxShape, DiscShape, GoalEdge, GoalRegion, PlanFile, PolygonShape
+from ..world_build import scene_world, shape_geometry
 from .registry import Rule, rule
 from .values import MAX_COORDINATE, shape_in_range, shapes
 

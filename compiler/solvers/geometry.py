@@ -17,7 +17,7 @@ from shapely.geometry.base import BaseGeometry
 
 from mplan.runtime.world import World
 
-from ..geometry import snap_grid
+from ..world_build import snap_grid
 
 __all__ = ["EMPTY", "assemble", "grid_size", "split_geometry"]
 
@@ -50,7 +50,7 @@ def split_geometry(g: BaseGeometry | None) -> tuple[list[Polygon], list[LineStri
 
 
 def grid_size(world: World) -> float:
-    """Snap-rounding grid (`compiler.geometry.snap_grid`)."""
+    """Snap-rounding grid (`compiler.world_build.snap_grid`)."""
     return snap_grid(world)
 
 

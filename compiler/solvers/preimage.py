@@ -35,7 +35,7 @@ from mplan.runtime.program import TERMINATIONS
 from mplan.runtime.world import World
 
 from ..errors import NoPlan, PlanningBudgetExceeded
-from ..geometry import containment_tolerance
+from ..world_build import containment_tolerance
 from .arrangement import ArrangementTooLarge
 from .backprojection import strong_backprojection
 from .forward import forward_projection

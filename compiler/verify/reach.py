@@ -43,9 +43,9 @@ from mplan.runtime.scripting import run_program
 from mplan.runtime.world import World
 
 from ..errors import VerificationFailed
-from ..geometry import containment_tolerance
 from ..solvers.backprojection import split_geometry
 from ..solvers.preimage import ReachPlan, sense_trigger
+from ..world_build import containment_tolerance
 
 __all__ = ["VerificationFailed", "verify_reach_plan", "verify_execution", "sample_points"]
 

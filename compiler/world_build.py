@@ -1,4 +1,6 @@
-"""Model shapes -> shapely geometry, and the scene's `World` for the solvers.
+"""From the model to what the solvers work on: shapes as shapely geometry, a scene as the
+runtime's `World`, and the tolerances planner and verifier share (`snap_grid`,
+`containment_tolerance`).
 
 Discs become regular polygons (`DiscShape.vertices`): circumscribed (`outer=True`, a superset,
 for start regions, so a plan for the polygon covers the disc) or inscribed (`outer=False`, a
