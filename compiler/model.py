@@ -62,49 +62,57 @@ class Point:
 
 
 # ---- shapes -------------------------------------------------------------------------------
-# Each shape answers the questions the checks and the geometry ask of every shape (its points,
-# its lengths, its vertices, a key of its geometry), so no caller dispatches on its type.
 
 #: The sides of the regular polygon a disc becomes for the solvers.
 DISC_SEGMENTS = 64
 
 
+class ShapeBase:
+    """What the checks and the geometry ask of every shape, so that no caller dispatches on
+    the shape's type. Each shape class defines
+
+    - `written_points()`: the points written in the file (their coordinates are range-checked
+      at each point);
+    - `vertices(outer=True)`: the shape as coordinates (a disc as a regular polygon);
+    - `key()`: its geometry without spans (equal keys, equal geometry);
+
+    and inherits or overrides the defaults below."""
+
+    #: whether the shape encloses an area (a point does not, so it cannot be an obstacle)
+    has_area = True
+
+    def lengths(self) -> tuple[Number, ...]:
+        """The lengths written in the file (a disc's radius)."""
+        return ()
+
+    def collapsed(self) -> bool:
+        """A box of zero width or height, or a disc of no positive radius. (A polygon's
+        degeneracy needs geometry: `checks.geometry.polygon_problem` judges it.)"""
+        return False
+
+
 @dataclass(frozen=True)
-class PointShape:
+class PointShape(ShapeBase):
     point: Point
     span: Span
 
-    #: whether the shape encloses an area (a point does not, so it cannot be an obstacle)
     has_area = False
 
     def written_points(self) -> tuple[Point, ...]:
-        """The points written in the file (their coordinates are range-checked at each)."""
         return (self.point,)
 
-    def lengths(self) -> tuple[Number, ...]:
-        """The written lengths (a disc's radius)."""
-        return ()
-
     def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
-        """The shape as coordinates: the point itself (`outer` matters only for discs)."""
         return (self.point.xy,)
 
-    def collapsed(self) -> bool:
-        """A box of zero width or height, or a disc of no positive radius."""
-        return False
-
     def key(self) -> tuple:
-        """The geometry without spans: equal keys, equal geometry."""
         return ("point", self.point.xy)
 
 
 @dataclass(frozen=True)
-class BoxShape:
+class BoxShape(ShapeBase):
     low: Point
     high: Point
     span: Span
-
-    has_area = True
 
     @property
     def corners(self) -> tuple[tuple[float, float], ...]:
@@ -114,9 +122,6 @@ class BoxShape:
 
     def written_points(self) -> tuple[Point, ...]:
         return (self.low, self.high)
-
-    def lengths(self) -> tuple[Number, ...]:
-        return ()
 
     def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
         return self.corners
@@ -129,11 +134,9 @@ class BoxShape:
 
 
 @dataclass(frozen=True)
-class PolygonShape:
+class PolygonShape(ShapeBase):
     points: tuple[Point, ...]
     span: Span
-
-    has_area = True
 
     @property
     def coords(self) -> tuple[tuple[float, float], ...]:
@@ -142,26 +145,18 @@ class PolygonShape:
     def written_points(self) -> tuple[Point, ...]:
         return self.points
 
-    def lengths(self) -> tuple[Number, ...]:
-        return ()
-
     def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
         return self.coords
-
-    def collapsed(self) -> bool:
-        return False  # a polygon's degeneracy needs geometry: checks.geometry.polygon_problem
 
     def key(self) -> tuple:
         return ("polygon", self.coords)
 
 
 @dataclass(frozen=True)
-class DiscShape:
+class DiscShape(ShapeBase):
     center: Point
     radius: Number
     span: Span
-
-    has_area = True
 
     def written_points(self) -> tuple[Point, ...]:
         return (self.center,)
