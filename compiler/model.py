@@ -63,14 +63,53 @@ class Point:
 
 # ---- shapes -------------------------------------------------------------------------------
 
+#: The sides of the regular polygon a disc becomes for the solvers.
+DISC_SEGMENTS = 64
+
+
+class ShapeBase:
+    """What the checks and the geometry ask of every shape, so that no caller dispatches on
+    the shape's type. Each shape class defines
+
+    - `written_points()`: the points written in the file (their coordinates are range-checked
+      at each point);
+    - `vertices(outer=True)`: the shape as coordinates (a disc as a regular polygon);
+    - `key()`: its geometry without spans (equal keys, equal geometry);
+
+    and inherits or overrides the defaults below."""
+
+    #: whether the shape encloses an area (a point does not, so it cannot be an obstacle)
+    has_area = True
+
+    def lengths(self) -> tuple[Number, ...]:
+        """The lengths written in the file (a disc's radius)."""
+        return ()
+
+    def collapsed(self) -> bool:
+        """A box of zero width or height, or a disc of no positive radius. (A polygon's
+        degeneracy needs geometry: `checks.geometry.polygon_problem` judges it.)"""
+        return False
+
+
 @dataclass(frozen=True)
-class PointShape:
+class PointShape(ShapeBase):
     point: Point
     span: Span
 
+    has_area = False
+
+    def written_points(self) -> tuple[Point, ...]:
+        return (self.point,)
+
+    def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
+        return (self.point.xy,)
+
+    def key(self) -> tuple:
+        return ("point", self.point.xy)
+
 
 @dataclass(frozen=True)
-class BoxShape:
+class BoxShape(ShapeBase):
     low: Point
     high: Point
     span: Span
@@ -81,9 +120,21 @@ class BoxShape:
         y0, y1 = sorted((self.low.y, self.high.y))
         return ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
 
+    def written_points(self) -> tuple[Point, ...]:
+        return (self.low, self.high)
+
+    def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
+        return self.corners
+
+    def collapsed(self) -> bool:
+        return self.low.x == self.high.x or self.low.y == self.high.y
+
+    def key(self) -> tuple:
+        return ("box", self.corners)
+
 
 @dataclass(frozen=True)
-class PolygonShape:
+class PolygonShape(ShapeBase):
     points: tuple[Point, ...]
     span: Span
 
@@ -91,12 +142,44 @@ class PolygonShape:
     def coords(self) -> tuple[tuple[float, float], ...]:
         return tuple(p.xy for p in self.points)
 
+    def written_points(self) -> tuple[Point, ...]:
+        return self.points
+
+    def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
+        return self.coords
+
+    def key(self) -> tuple:
+        return ("polygon", self.coords)
+
 
 @dataclass(frozen=True)
-class DiscShape:
+class DiscShape(ShapeBase):
     center: Point
     radius: Number
     span: Span
+
+    def written_points(self) -> tuple[Point, ...]:
+        return (self.center,)
+
+    def lengths(self) -> tuple[Number, ...]:
+        return (self.radius,)
+
+    def vertices(self, *, outer: bool = True) -> tuple[tuple[float, float], ...]:
+        """A regular DISC_SEGMENTS-gon: circumscribed (`outer`, a superset, for starts and
+        obstacles, so a plan for the polygon covers the disc) or inscribed (a subset, for
+        goals, so reaching the polygon reaches the disc)."""
+        n = DISC_SEGMENTS
+        cx, cy = self.center.xy
+        r = self.radius.value
+        rr = r / math.cos(math.pi / n) if outer else r
+        return tuple((cx + rr * math.cos(2 * math.pi * k / n), cy + rr * math.sin(2 * math.pi * k / n))
+                     for k in range(n))
+
+    def collapsed(self) -> bool:
+        return self.radius.value <= 0
+
+    def key(self) -> tuple:
+        return ("disc", self.center.xy, self.radius.value)
 
 
 Shape = PointShape | BoxShape | PolygonShape | DiscShape

@@ -39,8 +39,8 @@ def direction_degrees(text: str) -> float:
 
 
 def cmd_backproject(args) -> int:
-    from ..geometry import goal_geometry, scene_world
     from ..solvers.backprojection import ArrangementTooLarge, strong_backprojection
+    from ..world_build import goal_geometry, scene_world
 
     problem = input_problem(args.file)
     if problem:

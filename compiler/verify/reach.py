@@ -3,7 +3,7 @@
 (a) Exact: the task start lies in the first step's start set; every step's start set lies in its
 preimage (strong backprojection), its terminal set in its subgoal and in the next step's start
 set, the last terminal set in the goal (a plan of no steps: the task start in the goal).
-Containment is `A within B.buffer(tol)` with tol = `geometry.containment_tolerance(world)`
+Containment is `A within B.buffer(tol)` with tol = `world_build.containment_tolerance(world)`
 (1000 snap grids: the arrangement's snap rounding).
 
 (b) Simulation: `runs_per_step` executions per step (split evenly over the natures "random",
@@ -43,9 +43,10 @@ from mplan.runtime.sampling import sample_points
 from mplan.runtime.scripting import run_program
 from mplan.runtime.world import World
 
-from ..geometry import containment_tolerance
+from ..errors import VerificationFailed
 from ..solvers.backprojection import split_geometry
 from ..solvers.preimage import ReachPlan, sense_trigger
+from ..world_build import containment_tolerance
 
 __all__ = ["VerificationFailed", "verify_reach_plan", "verify_execution"]
 
@@ -57,8 +58,6 @@ EXECUTION_RUNS_PER_NATURE = 3
 MIN_SIMULATED_SPEED = 1e-3
 
 
-class VerificationFailed(Exception):
-    pass
 
 
 def _within(a: BaseGeometry, b: BaseGeometry, tol: float) -> bool:
