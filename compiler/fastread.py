@@ -49,19 +49,6 @@ _FAST_FILE = re.compile(  # atomic and possessive: a lexer never re-splits a tok
 _WORD_START = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_")
 
 
-def _new_span(file: str, line: int, column: int, end_line: int, end_column: int) -> Span:
-    """Span(...) without the frozen dataclass's five guarded setattrs (a third of the time of
-    reading a large file goes to making spans); equal, hashable and ordered as Span(...)."""
-    span = _object_new(Span)
-    _object_setattr(span, "__dict__", {"file": file, "line": line, "column": column,
-                                       "end_line": end_line, "end_column": end_column})
-    return span
-
-
-_object_new = object.__new__
-_object_setattr = object.__setattr__
-
-
 class _GiveUp(Exception):
     pass
 
@@ -100,7 +87,7 @@ class _FastReader:
     def _span(self, first: int, last: int) -> Span:
         """The span from token `first` to token `last` (inclusive)."""
         lines = self.lines
-        return _new_span(self.path, lines[first], self.cols[first], lines[last], self.ends[last])
+        return Span(self.path, lines[first], self.cols[first], lines[last], self.ends[last])
 
     def _peek(self) -> str | None:
         return self.texts[self.i] if self.i < self.n else None

@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 
-@dataclass(frozen=True, order=True)
-class Span:
-    """A source range: 1-based line and column, end exclusive."""
+class Span(NamedTuple):
+    """A source range: 1-based line and column, end exclusive.
+
+    A named tuple, not a frozen dataclass: equal, hashable and ordered the same (field by
+    field), and made several times faster (a large file makes a span for every token)."""
 
     file: str
     line: int
