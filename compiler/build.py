@@ -1,7 +1,10 @@
-"""Parse tree -> typed model. Structure only: every judgement about values is left to checks/.
+"""Statements and declarations -> typed model. Structure only: every judgement about values
+is left to checks/.
 
 The one thing decided here is what a statement means (e.g. `directions 24` is a count while
 `directions 180 deg, 270 deg` is a list), because that is a question of form, not of value.
+Both readers build through the `*_from` functions below: `_Builder` from Lark's parse tree,
+`fastread.py` from its own tokens.
 """
 
 from __future__ import annotations
@@ -60,10 +63,8 @@ class _Builder(Transformer):
 
     @v_args(meta=True)
     def angle(self, meta, children) -> Angle:
-        number = children[0]
         unit = str(children[1]) if len(children) > 1 else None
-        radians = math.radians(number.value) if unit in ("deg", None) else number.value
-        return Angle(radians, unit, number, self._span(meta))
+        return angle_from(children[0], unit, self._span(meta))
 
     @v_args(meta=True)
     def point(self, meta, children) -> Point:
@@ -81,7 +82,9 @@ class _Builder(Transformer):
     def polygon_shape(self, meta, children):
         return PolygonShape(tuple(children), self._span(meta))
 
-    polygon_stmt = polygon_shape
+    @v_args(meta=True)
+    def polygon_stmt(self, meta, children):
+        return polygon_from(children, self._span(meta))
 
     @v_args(meta=True)
     def disc_shape(self, meta, children):
@@ -110,32 +113,23 @@ class _Builder(Transformer):
 
     @v_args(meta=True)
     def bounds_stmt(self, meta, children):  # noqa: F811 (a box with its own span)
-        span = self._span(meta)
-        return Setting("bounds", BoxShape(children[0], children[1], span), span)
+        return bounds_from(children[0], children[1], self._span(meta))
 
     @v_args(meta=True)
     def obstacle_stmt(self, meta, children):
-        span = self._span(meta)
-        return Setting("obstacle", Obstacle(children[0], children[1], span), span)
+        return obstacle_from(children[0], children[1], self._span(meta))
 
     @v_args(meta=True)
     def goal_edge_stmt(self, meta, children):
-        span = self._span(meta)
-        return Setting("goal", GoalEdge(children[0], children[1], span), span)
+        return goal_edge_from(children[0], children[1], self._span(meta))
 
     @v_args(meta=True)
     def goal_region_stmt(self, meta, children):
-        span = self._span(meta)
-        return Setting("goal", GoalRegion(children[0], span), span)
+        return goal_region_from(children[0], self._span(meta))
 
     @v_args(meta=True)
     def directions_stmt(self, meta, children):
-        span = self._span(meta)
-        if len(children) == 1 and children[0].unit is None:
-            value = Directions(children[0].number, (), span)  # `directions 24`: a count
-        else:
-            value = Directions(None, tuple(children), span)
-        return Setting("directions", value, span)
+        return directions_from(children, self._span(meta))
 
     # ---- declarations ----
     @v_args(meta=True)
@@ -144,58 +138,96 @@ class _Builder(Transformer):
 
     @v_args(meta=True)
     def scene_decl(self, meta, children):
-        name, stmts = children[0], tuple(children[1:])
-        first = first_values(stmts)
-        friction = first.get("friction")
-        return Scene(
-            name=name,
-            bounds=first.get("bounds"),
-            obstacles=tuple(s.value for s in stmts if s.keyword == "obstacle"),
-            friction=friction,
-            friction_angle=first.get("friction angle"),
-            control_error=first.get("control error"),
-            sensing_error=first.get("sensing error"),
-            statements=stmts,
-            span=self._span(meta),
-        )
+        return scene_from(children[0], tuple(children[1:]), self._span(meta))
 
     @v_args(meta=True)
     def task_decl(self, meta, children):
-        name, stmts = children[0], tuple(children[1:])
-        first = first_values(stmts)
-        return Task(
-            name=name,
-            scene=first.get("scene"),
-            start=first.get("start"),
-            goals=tuple(s.value for s in stmts if s.keyword == "goal"),
-            directions=first.get("directions"),
-            max_steps=first.get("max steps"),
-            terminate=first.get("terminate"),
-            squeeze=first.get("squeeze"),
-            push=first.get("push"),
-            gripper_error=first.get("gripper error"),
-            statements=stmts,
-            span=self._span(meta),
-        )
+        return task_from(children[0], tuple(children[1:]), self._span(meta))
 
     @v_args(meta=True)
     def part_decl(self, meta, children):
-        name, stmts = children[0], tuple(children[1:])
-        polygons = [s for s in stmts if isinstance(s, PolygonShape)]
-        settings = tuple(
-            Setting("polygon", s, s.span) if isinstance(s, PolygonShape) else s for s in stmts
-        )
-        first = first_values(settings)
-        return Part(
-            name=name,
-            polygon=polygons[0] if polygons else None,
-            center=first.get("center"),
-            statements=settings,
-            span=self._span(meta),
-        )
+        return part_from(children[0], tuple(children[1:]), self._span(meta))
 
     def start(self, children):
         return children
+
+
+# ---- the meaning of a statement or a declaration: shared by both readers (Lark's tree
+# above and the fast reader, fastread.py), so they cannot disagree about it -------------
+
+def angle_from(number: Number, unit: str | None, span: Span) -> Angle:
+    """An angle; a missing unit is read as degrees (and reported by the checker)."""
+    radians = math.radians(number.value) if unit in ("deg", None) else number.value
+    return Angle(radians, unit, number, span)
+
+
+def bounds_from(low: Point, high: Point, span: Span) -> Setting:
+    return Setting("bounds", BoxShape(low, high, span), span)
+
+
+def obstacle_from(name: Name, shape, span: Span) -> Setting:
+    return Setting("obstacle", Obstacle(name, shape, span), span)
+
+
+def goal_edge_from(a: Point, b: Point, span: Span) -> Setting:
+    return Setting("goal", GoalEdge(a, b, span), span)
+
+
+def goal_region_from(shape, span: Span) -> Setting:
+    return Setting("goal", GoalRegion(shape, span), span)
+
+
+def polygon_from(points, span: Span) -> Setting:
+    """A part's `polygon` statement (its outline, not a shape of a scene)."""
+    return Setting("polygon", PolygonShape(tuple(points), span), span)
+
+
+def directions_from(angles, span: Span) -> Setting:
+    """`directions 24` (one number without a unit) is a count; anything else is a list."""
+    if len(angles) == 1 and angles[0].unit is None:
+        value = Directions(angles[0].number, (), span)
+    else:
+        value = Directions(None, tuple(angles), span)
+    return Setting("directions", value, span)
+
+
+def scene_from(name: Name, stmts: tuple[Setting, ...], span: Span) -> Scene:
+    first = first_values(stmts)
+    return Scene(
+        name=name,
+        bounds=first.get("bounds"),
+        obstacles=tuple(s.value for s in stmts if s.keyword == "obstacle"),
+        friction=first.get("friction"),
+        friction_angle=first.get("friction angle"),
+        control_error=first.get("control error"),
+        sensing_error=first.get("sensing error"),
+        statements=stmts,
+        span=span,
+    )
+
+
+def task_from(name: Name, stmts: tuple[Setting, ...], span: Span) -> Task:
+    first = first_values(stmts)
+    return Task(
+        name=name,
+        scene=first.get("scene"),
+        start=first.get("start"),
+        goals=tuple(s.value for s in stmts if s.keyword == "goal"),
+        directions=first.get("directions"),
+        max_steps=first.get("max steps"),
+        terminate=first.get("terminate"),
+        squeeze=first.get("squeeze"),
+        push=first.get("push"),
+        gripper_error=first.get("gripper error"),
+        statements=stmts,
+        span=span,
+    )
+
+
+def part_from(name: Name, stmts: tuple[Setting, ...], span: Span) -> Part:
+    first = first_values(stmts)
+    return Part(name=name, polygon=first.get("polygon"), center=first.get("center"),
+                statements=stmts, span=span)
 
 
 def first_values(stmts) -> dict:
@@ -207,8 +239,9 @@ def first_values(stmts) -> dict:
     return out
 
 
-def build(tree, path: str, broken_names: frozenset[str] = frozenset()) -> PlanFile:
-    items = _Builder(path).transform(tree) if tree is not None else []
+def plan_from(path: str, items, broken_names: frozenset[str] = frozenset()) -> PlanFile:
+    """The model of a file from its declarations in source order (the first `units` counts;
+    repeats are reported by the checks)."""
     units = [i for i in items if isinstance(i, Units)]
     return PlanFile(
         path=path,
@@ -218,3 +251,9 @@ def build(tree, path: str, broken_names: frozenset[str] = frozenset()) -> PlanFi
         parts=tuple(i for i in items if isinstance(i, Part)),
         broken_names=broken_names,
     )
+
+
+def build(tree, path: str, broken_names: frozenset[str] = frozenset()) -> PlanFile:
+    """The model of Lark's parse tree (None: a file with no declaration left)."""
+    return plan_from(path, _Builder(path).transform(tree) if tree is not None else [],
+                     broken_names)

@@ -11,29 +11,33 @@ equal models, so a change to the grammar that is not made here too fails them.
 
 from __future__ import annotations
 
-import math
 import re
 
-from .build import first_values
+from .build import (
+    angle_from,
+    bounds_from,
+    directions_from,
+    goal_edge_from,
+    goal_region_from,
+    obstacle_from,
+    part_from,
+    plan_from,
+    polygon_from,
+    scene_from,
+    task_from,
+)
 from .model import (
     Angle,
     BoxShape,
-    Directions,
     DiscShape,
-    GoalEdge,
-    GoalRegion,
     Name,
     Number,
-    Obstacle,
-    Part,
     PlanFile,
     Point,
     PointShape,
     PolygonShape,
-    Scene,
     Setting,
     Span,
-    Task,
     Units,
 )
 
@@ -142,8 +146,7 @@ class _FastReader:
         if self.i < self.n and self.texts[self.i] in ("deg", "rad"):
             unit = self.texts[self.i]
             self.i += 1
-        radians = math.radians(number.value) if unit in ("deg", None) else number.value
-        return Angle(radians, unit, number, self._span(first, self.i - 1))
+        return angle_from(number, unit, self._span(first, self.i - 1))
 
     def _shape(self):
         first = self.i
@@ -176,13 +179,11 @@ class _FastReader:
         if word == "bounds":
             a = self._point()
             b = self._point()
-            span = self._span(first, self.i - 1)
-            return Setting("bounds", BoxShape(a, b, span), span)
+            return bounds_from(a, b, self._span(first, self.i - 1))
         if word == "obstacle":
             name = self._name()
             shape = self._shape()
-            span = self._span(first, self.i - 1)
-            return Setting("obstacle", Obstacle(name, shape, span), span)
+            return obstacle_from(name, shape, self._span(first, self.i - 1))
         if word == "friction":
             if self._peek() == "angle":
                 self.i += 1
@@ -210,12 +211,10 @@ class _FastReader:
             if which == "edge":
                 a = self._point()
                 b = self._point()
-                span = self._span(first, self.i - 1)
-                return Setting("goal", GoalEdge(a, b, span), span)
+                return goal_edge_from(a, b, self._span(first, self.i - 1))
             if which == "region":
                 shape = self._shape()
-                span = self._span(first, self.i - 1)
-                return Setting("goal", GoalRegion(shape, span), span)
+                return goal_region_from(shape, self._span(first, self.i - 1))
             raise _GiveUp
         if word == "directions":
             angles = []
@@ -224,12 +223,7 @@ class _FastReader:
                 while self._peek() == ",":
                     self.i += 1
                     angles.append(self._angle())
-            span = self._span(first, self.i - 1)
-            if len(angles) == 1 and angles[0].unit is None:
-                value = Directions(angles[0].number, (), span)
-            else:
-                value = Directions(None, tuple(angles), span)
-            return Setting("directions", value, span)
+            return directions_from(angles, self._span(first, self.i - 1))
         if word == "max":
             self._keyword("steps")
             return self._setting("max steps", self._number(), first)
@@ -244,8 +238,7 @@ class _FastReader:
         self.i += 1
         if word == "polygon":
             pts = self._points()
-            span = self._span(first, self.i - 1)
-            return Setting("polygon", PolygonShape(tuple(pts), span), span)
+            return polygon_from(pts, self._span(first, self.i - 1))
         if word == "center":
             return self._setting("center", self._point(), first)
         raise _GiveUp
@@ -266,11 +259,10 @@ class _FastReader:
                 raise _GiveUp
             stmts.append(stmt())
 
-    def read(self) -> PlanFile | None:
-        units: list[Units] = []
-        scenes: list[Scene] = []
-        tasks: list[Task] = []
-        parts: list[Part] = []
+    def read(self) -> PlanFile:
+        items: list = []  # the declarations in source order
+        blocks = {"scene": (self._scene_stmt, scene_from), "task": (self._task_stmt, task_from),
+                  "part": (self._part_stmt, part_from)}
         while self.i < self.n:
             first = self.i
             word = self._peek()
@@ -279,39 +271,14 @@ class _FastReader:
             self.i += 1
             if word == "units":
                 name = self._name()
-                units.append(Units(name, self._span(first, self.i - 1)))
-            elif word == "scene":
-                name, stmts = self._block(self._scene_stmt)
-                fv = first_values(stmts)
-                scenes.append(Scene(
-                    name=name, bounds=fv.get("bounds"),
-                    obstacles=tuple(s.value for s in stmts if s.keyword == "obstacle"),
-                    friction=fv.get("friction"),
-                    friction_angle=fv.get("friction angle"),
-                    control_error=fv.get("control error"),
-                    sensing_error=fv.get("sensing error"),
-                    statements=stmts, span=self._span(first, self.i - 1)))
-            elif word == "task":
-                name, stmts = self._block(self._task_stmt)
-                f = first_values(stmts)
-                tasks.append(Task(
-                    name=name, scene=f.get("scene"), start=f.get("start"),
-                    goals=tuple(s.value for s in stmts if s.keyword == "goal"),
-                    directions=f.get("directions"), max_steps=f.get("max steps"),
-                    terminate=f.get("terminate"), squeeze=f.get("squeeze"), push=f.get("push"),
-                    gripper_error=f.get("gripper error"), statements=stmts,
-                    span=self._span(first, self.i - 1)))
-            elif word == "part":
-                name, stmts = self._block(self._part_stmt)
-                polygons = [s.value for s in stmts if s.keyword == "polygon"]
-                parts.append(Part(
-                    name=name, polygon=polygons[0] if polygons else None,
-                    center=first_values(stmts).get("center"), statements=stmts,
-                    span=self._span(first, self.i - 1)))
+                items.append(Units(name, self._span(first, self.i - 1)))
+            elif word in blocks:
+                stmt, make = blocks[word]
+                name, stmts = self._block(stmt)
+                items.append(make(name, stmts, self._span(first, self.i - 1)))
             else:
                 raise _GiveUp
-        return PlanFile(self.path, units[0] if units else None, tuple(scenes), tuple(tasks),
-                        tuple(parts))
+        return plan_from(self.path, items)
 
 
 def fast_build(text: str, path: str) -> PlanFile | None:
