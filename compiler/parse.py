@@ -81,14 +81,50 @@ def _describe(token: Token) -> str:
     return f"'{token.value}'"
 
 
-#: Statement keywords allowed in each kind of block, to keep "expected ..." to the point.
-BLOCK_KEYWORDS = {
-    "scene": {"bounds", "obstacle", "friction", "control", "sensing"},
-    "task": {"scene", "start", "goal", "directions", "max", "terminate", "squeeze", "push",
-             "gripper"},
-    "part": {"polygon", "center"},
-}
-_ALL_BLOCK_KEYWORDS = set().union(*BLOCK_KEYWORDS.values())
+def grammar_rules() -> dict[str, list[list]]:
+    """The grammar's rules as Lark compiled them: each rule's name and its expansions (lists of
+    terminal and rule symbols; `*`, `+` and `?` are spelled out as helper rules)."""
+    rules: dict[str, list[list]] = {}
+    for rule in parser().rules:
+        rules.setdefault(rule.origin.name, []).append(list(rule.expansion))
+    return rules
+
+
+def _first_terminals(symbol, rules: dict[str, list[list]], seen: frozenset = frozenset()) -> set:
+    """The terminals a `symbol` can begin with (every statement begins with a keyword)."""
+    if symbol.is_term:
+        return {symbol.name}
+    if symbol.name in seen:
+        return set()
+    out: set = set()
+    for expansion in rules[symbol.name]:
+        if expansion:
+            out |= _first_terminals(expansion[0], rules, seen | {symbol.name})
+    return out
+
+
+@lru_cache(maxsize=1)
+def block_keywords() -> dict[str, frozenset[str]]:
+    """The keywords a statement may begin with in each kind of block, read from the grammar
+    (the first terminal of whatever may stand between a declaration's braces), e.g. 'part':
+    {'polygon', 'center'}; used to keep "expected ..." to the point and by recovery."""
+    rules = grammar_rules()
+    table: dict[str, set[str]] = {}
+    for expansions in rules.values():
+        for expansion in expansions:
+            names = [sym.name for sym in expansion]
+            if not (expansion and expansion[0].is_term and "LBRACE" in names):
+                continue
+            kind = _keyword(expansion[0].name)
+            body = expansion[names.index("LBRACE") + 1:names.index("RBRACE")]
+            keywords = {_keyword(t) for sym in body for t in _first_terminals(sym, rules)} - {None}
+            table.setdefault(kind, set()).update(keywords)
+    return {kind: frozenset(words) for kind, words in table.items()}
+
+
+@lru_cache(maxsize=1)
+def _all_block_keywords() -> frozenset[str]:
+    return frozenset().union(*block_keywords().values())
 
 
 def _block_kind(text: str, decl_start: int) -> str | None:
@@ -100,9 +136,9 @@ def _filter_expected(expected, block: str | None) -> set[str]:
     """Drop statement keywords of other kinds of block (LALR merges their lookaheads)."""
     if block is None:
         return set(expected)
-    allowed = BLOCK_KEYWORDS[block]
+    allowed, statement_words = block_keywords()[block], _all_block_keywords()
     kept = {e for e in expected
-            if (_keyword(e) not in _ALL_BLOCK_KEYWORDS) or _keyword(e) in allowed}
+            if (_keyword(e) not in statement_words) or _keyword(e) in allowed}
     return kept or set(expected)
 
 
@@ -253,7 +289,7 @@ def _statement_offset(text: str, pos: int, err: UnexpectedInput) -> int:
     of a line and only a value was expected there (then the previous line is unfinished)."""
     line_start = text.rfind("\n", 0, pos) + 1
     expected = getattr(err, "expected", None) or getattr(err, "allowed", None) or set()
-    wants_statement = any(_keyword(e) in _ALL_BLOCK_KEYWORDS or e == "RBRACE" for e in expected)
+    wants_statement = any(_keyword(e) in _all_block_keywords() or e == "RBRACE" for e in expected)
     if text[line_start:pos].strip() or wants_statement:
         return pos
     prev = line_start - 1
