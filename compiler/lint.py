@@ -1,21 +1,17 @@
-"""Lint a file: read, parse, build, check. Returns the model (or None) and all diagnostics."""
+"""Lint a file: read it (a regular UTF-8 file of bounded size), then the front end
+(`frontend.read_plan`: parse and build), then the checks. Returns the model and all diagnostics."""
 
 from __future__ import annotations
 
-import dataclasses
 import gc
 import os
 import stat
 from dataclasses import dataclass
 
-from lark.exceptions import UnexpectedInput
-
-from .build import build
 from .checks import check
 from .diagnostics import Diagnostic, cap_per_code
-from .fastread import fast_build
+from .frontend import read_plan
 from .model import PlanFile, Span
-from .parse import parser, recover
 
 
 @dataclass(frozen=True)
@@ -43,21 +39,8 @@ def lint_text(text: str, path: str) -> LintResult:
 
 
 def _lint_text(text: str, path: str) -> LintResult:
-    plan = fast_build(text, path)  # clean files, without Lark; None: take the Lark path
-    if plan is not None:
-        syntax: list[Diagnostic] = []
-    else:
-        cleaned, syntax, broken = recover(text, path)
-        plan = fast_build(cleaned, path)
-        if plan is not None:
-            plan = dataclasses.replace(plan, broken_names=broken)
-        else:
-            try:
-                tree = parser().parse(cleaned)
-            except UnexpectedInput:
-                tree = None
-            plan = build(tree, path, broken)
-    return LintResult(path, text, plan, tuple(cap_per_code(list(syntax) + check(plan))))
+    plan, syntax = read_plan(text, path)
+    return LintResult(path, text, plan, tuple(cap_per_code(syntax + check(plan))))
 
 
 #: The largest source file read, in bytes (documented in docs/language.md); far above any

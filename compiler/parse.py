@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 
-from lark import Lark, Token, Tree
+from lark import Lark, Token
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from .diagnostics import Diagnostic
@@ -310,26 +310,6 @@ def _error_offset(err: UnexpectedInput, text: str) -> int:
     if pos is None or pos < 0:
         pos = len(text)
     return min(pos, len(text))
-
-
-def parse_text(text: str, path: str) -> tuple[Tree | None, list[Diagnostic], frozenset[str]]:
-    """Parse; return the tree of what parsed, the syntax diagnostics, and broken names.
-
-    Syntax errors are found statement by statement (the offending line is blanked and the
-    parse resumed), so every broken statement is reported once; the tree is then built from
-    the file with every declaration that held an error blanked, so the checks never see a
-    half-parsed declaration.
-    """
-    try:
-        return parser().parse(text), [], frozenset()
-    except UnexpectedInput:
-        pass
-    cleaned, diagnostics, broken = recover(text, path)
-    try:
-        tree = parser().parse(cleaned)
-    except UnexpectedInput:
-        tree = None
-    return tree, diagnostics, broken
 
 
 def _blank_prefix(text: str, end: int) -> str:

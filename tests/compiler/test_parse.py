@@ -9,10 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mplan.compiler.build import build
 from mplan.compiler.fastread import fast_build
+from mplan.compiler.frontend import lark_read, read_plan
 from mplan.compiler.lint import lint_text
-from mplan.compiler.parse import parse_text, parser
 
 EXAMPLES = sorted((pathlib.Path(__file__).parents[2] / "examples").glob("*.plan"))
 
@@ -196,7 +195,7 @@ EQUIVALENCE_CASES = [path.read_text() for path in EXAMPLES] + [
 def test_fast_reader_equals_lark_path(text):
     fast = fast_build(text, "t.plan")
     assert fast is not None
-    assert fast == build(parser().parse(text), "t.plan")
+    assert fast == lark_read(text, "t.plan")
 
 
 @pytest.mark.parametrize("text", [
@@ -206,7 +205,10 @@ def test_fast_reader_equals_lark_path(text):
 ])
 def test_fast_reader_gives_up_on_anything_else(text):
     assert fast_build(text, "t.plan") is None
-    tree, _, _ = parse_text(text, "t.plan")  # and the Lark path is the one that judges it
+    plan, syntax = read_plan(text, "t.plan")  # and the Lark path is the one that judges it
+    assert all(d.code.startswith("E1") for d in syntax)
+    if not syntax:  # Lark's contextual lexer reads `angle3` as `angle 3`
+        assert plan == lark_read(text, "t.plan")
 
 
 def test_recovery_in_a_large_file_reports_every_error_at_its_place():
