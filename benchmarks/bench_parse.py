@@ -1,4 +1,5 @@
-"""Parse + check time of a generated 10,000-declaration .plan file (median of 5 runs).
+"""Parse + check time of a generated 10,000-declaration .plan file (median of 5 runs), and
+the front end's share (`frontend.read_plan`: tokens -> model, no checks).
 
     /tmp/venv/bin/python benchmarks/bench_parse.py [--declarations N] [--runs R] [--profile]
 
@@ -10,10 +11,12 @@ under 2 s on a 2-core machine.
 from __future__ import annotations
 
 import argparse
+import gc
 import statistics
 import sys
 import time
 
+from mplan.compiler.frontend import read_plan
 from mplan.compiler.lint import lint_text
 
 BUDGET_SECONDS = 2.0
@@ -67,6 +70,18 @@ def generate(n: int) -> str:
     return "\n".join(out)
 
 
+def _times(run, runs: int) -> list[float]:
+    """Seconds of each run, with the cyclic collector off as `lint_text` has it."""
+    out = []
+    for _ in range(runs):
+        gc.disable()
+        t0 = time.perf_counter()
+        run()
+        out.append(time.perf_counter() - t0)
+        gc.enable()
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--declarations", type=int, default=10_000)
@@ -85,15 +100,12 @@ def main(argv=None) -> int:
         prof = cProfile.Profile()
         prof.runcall(lint_text, text, "bench.plan")
         pstats.Stats(prof).sort_stats("cumulative").print_stats(25)
-    times = []
-    for _ in range(args.runs):
-        t0 = time.perf_counter()
-        lint_text(text, "bench.plan")
-        times.append(time.perf_counter() - t0)
+    times = _times(lambda: lint_text(text, "bench.plan"), args.runs)
+    read = statistics.median(_times(lambda: read_plan(text, "bench.plan"), args.runs))
     med = statistics.median(times)
     print(f"{args.declarations} declarations, {len(text.splitlines())} lines, "
           f"{sum(d.count for d in first.diagnostics)} warnings: parse+check median {med:.3f} s over {args.runs} runs "
-          f"(min {min(times):.3f} s, budget {BUDGET_SECONDS:.1f} s)")
+          f"(min {min(times):.3f} s, budget {BUDGET_SECONDS:.1f} s); front end alone median {read:.3f} s")
     return 0 if med < BUDGET_SECONDS else 1
 
 

@@ -2,11 +2,13 @@
 parse cleanly.
 
 Lark's LALR parser plus the tree transform cost about 30 us a token here, far too slow for
-large generated files. This reader builds the same model with the same spans; it gives up
-(returns None) at the first thing it does not expect, and the caller (`lint.py`) falls back to
-the Lark path, which reports syntax errors in words. `grammar/plan.lark` stays the definition
-of the language: tests/compiler/test_parse.py and test_fuzz.py check that both paths build
-equal models, so a change to the grammar that is not made here too fails them.
+large generated files. This reader only finds the tokens and the statements; what they mean
+is built by the same `build.py` functions the Lark path uses, so the model and its spans are
+the same. It gives up (returns None) at the first thing it does not expect, and the caller
+(`frontend.read_plan`) takes the Lark path, which reports syntax errors in words.
+`grammar/plan.lark` stays the definition of the language: tests/compiler/test_grammar_forms.py
+generates every form of the grammar and asserts this reader reads it as Lark does (and
+test_parse.py and test_fuzz.py compare both paths on examples and random files).
 """
 
 from __future__ import annotations
