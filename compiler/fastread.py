@@ -55,6 +55,9 @@ _FAST_FILE = re.compile(  # atomic and possessive: a lexer never re-splits a tok
 _WORD_START = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_")
 
 
+_tuple_new = tuple.__new__
+
+
 class _GiveUp(Exception):
     pass
 
@@ -93,7 +96,9 @@ class _FastReader:
     def _span(self, first: int, last: int) -> Span:
         """The span from token `first` to token `last` (inclusive)."""
         lines = self.lines
-        return Span(self.path, lines[first], self.cols[first], lines[last], self.ends[last])
+        # Span(...) itself, without the named tuple's generated __new__ (half the time)
+        return _tuple_new(Span, (self.path, lines[first], self.cols[first], lines[last],
+                                 self.ends[last]))
 
     def _peek(self) -> str | None:
         return self.texts[self.i] if self.i < self.n else None
