@@ -127,9 +127,13 @@ def _all_block_keywords() -> frozenset[str]:
     return frozenset().union(*block_keywords().values())
 
 
+_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
 def _block_kind(text: str, decl_start: int) -> str | None:
-    m = re.match(r"(scene|task|part)\b", text[decl_start:])
-    return m.group(1) if m else None
+    """The kind of block ('scene', 'task', 'part') a declaration starting here is, or None."""
+    m = _WORD.match(text, decl_start)
+    return m.group() if m and m.group() in block_keywords() else None
 
 
 def _filter_expected(expected, block: str | None) -> set[str]:
