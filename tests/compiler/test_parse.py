@@ -437,3 +437,32 @@ def test_many_syntax_errors_stop_with_a_note_and_the_rest_is_dropped():
                                   f"the file is not read")
     assert syntax[-1].span.line == 3 + MAX_SYNTAX_ERRORS
     assert [d.code for d in diags if d.code != "E100"] == ["W601"]  # `ok` is still checked
+
+
+# ---- Span: a NamedTuple, used as the frozen dataclass was -----------------------------------
+
+
+def test_span_orders_hashes_and_prints_as_before():
+    from mplan.compiler.diagnostics import Diagnostic
+    from mplan.compiler.model import Span
+
+    a, b = Span("f", 2, 9, 2, 12), Span("f", 10, 1, 10, 3)
+    assert sorted([b, a]) == [a, b] and a < b  # by file, line, column, end: field order
+    assert Span("e", 99, 1, 99, 2) < a
+    assert {Span("f", 2, 9, 2, 12): 1}[a] == 1 and hash(a) == hash(Span("f", 2, 9, 2, 12))
+    assert Span.unknown("f") == Span("f", 1, 1, 1, 1) and Span.unknown().file == "<unknown>"
+    assert repr(a) == "Span(file='f', line=2, column=9, end_line=2, end_column=12)"
+    assert Diagnostic("E100", "m", a).to_json() == {
+        "file": "f", "line": 2, "column": 9, "end_line": 2, "end_column": 12,
+        "severity": "error", "code": "E100", "message": "m"}
+
+
+def test_both_readers_make_real_spans():
+    from mplan.compiler.model import Span
+
+    fast, lark = fast_build(VALID, "t.plan"), lark_read(VALID, "t.plan")
+    for plan in (fast, lark):
+        spans = [plan.units.span, *(d.span for d in plan.declarations),
+                 *(s.span for d in plan.declarations for s in d.statements)]
+        assert spans and all(type(s) is Span for s in spans)
+    assert fast.declarations == lark.declarations
