@@ -192,42 +192,31 @@ def directions_from(angles, span: Span) -> Setting:
 
 
 def scene_from(name: Name, stmts: tuple[Setting, ...], span: Span) -> Scene:
-    first = first_values(stmts)
-    return Scene(
-        name=name,
-        bounds=first.get("bounds"),
-        obstacles=tuple(s.value for s in stmts if s.keyword == "obstacle"),
-        friction=first.get("friction"),
-        friction_angle=first.get("friction angle"),
-        control_error=first.get("control error"),
-        sensing_error=first.get("sensing error"),
-        statements=stmts,
-        span=span,
-    )
+    return Scene(name=name, obstacles=_every(stmts, "obstacle"), statements=stmts, span=span,
+                 **_settings(stmts, "bounds", "friction", "friction angle", "control error",
+                             "sensing error"))
 
 
 def task_from(name: Name, stmts: tuple[Setting, ...], span: Span) -> Task:
-    first = first_values(stmts)
-    return Task(
-        name=name,
-        scene=first.get("scene"),
-        start=first.get("start"),
-        goals=tuple(s.value for s in stmts if s.keyword == "goal"),
-        directions=first.get("directions"),
-        max_steps=first.get("max steps"),
-        terminate=first.get("terminate"),
-        squeeze=first.get("squeeze"),
-        push=first.get("push"),
-        gripper_error=first.get("gripper error"),
-        statements=stmts,
-        span=span,
-    )
+    return Task(name=name, goals=_every(stmts, "goal"), statements=stmts, span=span,
+                **_settings(stmts, "scene", "start", "directions", "max steps", "terminate",
+                            "squeeze", "push", "gripper error"))
 
 
 def part_from(name: Name, stmts: tuple[Setting, ...], span: Span) -> Part:
+    return Part(name=name, statements=stmts, span=span, **_settings(stmts, "polygon", "center"))
+
+
+def _settings(stmts, *keywords: str) -> dict:
+    """The model's fields for statements that may stand once: the value of the first one of
+    each keyword (`friction angle` fills `friction_angle`; repeats are reported by checks)."""
     first = first_values(stmts)
-    return Part(name=name, polygon=first.get("polygon"), center=first.get("center"),
-                statements=stmts, span=span)
+    return {keyword.replace(" ", "_"): first.get(keyword) for keyword in keywords}
+
+
+def _every(stmts, keyword: str) -> tuple:
+    """The values of all the statements of a keyword that may stand many times."""
+    return tuple(s.value for s in stmts if s.keyword == keyword)
 
 
 def first_values(stmts) -> dict:
