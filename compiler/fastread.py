@@ -2,38 +2,44 @@
 parse cleanly.
 
 Lark's LALR parser plus the tree transform cost about 30 us a token here, far too slow for
-large generated files. This reader builds the same model with the same spans; it gives up
-(returns None) at the first thing it does not expect, and the caller (`lint.py`) falls back to
-the Lark path, which reports syntax errors in words. `grammar/plan.lark` stays the definition
-of the language: tests/compiler/test_parse.py and test_fuzz.py check that both paths build
-equal models, so a change to the grammar that is not made here too fails them.
+large generated files. This reader only finds the tokens and the statements; what they mean
+is built by the same `build.py` functions the Lark path uses, so the model and its spans are
+the same. It gives up (returns None) at the first thing it does not expect, and the caller
+(`frontend.read_plan`) takes the Lark path, which reports syntax errors in words.
+`grammar/plan.lark` stays the definition of the language: tests/compiler/test_grammar_forms.py
+generates every form of the grammar and asserts this reader reads it as Lark does (and
+test_parse.py and test_fuzz.py compare both paths on examples and random files).
 """
 
 from __future__ import annotations
 
-import math
 import re
 
-from .build import first_values
+from .build import (
+    angle_from,
+    bounds_from,
+    directions_from,
+    goal_edge_from,
+    goal_region_from,
+    obstacle_from,
+    part_from,
+    plan_from,
+    polygon_from,
+    scene_from,
+    task_from,
+)
 from .model import (
     Angle,
     BoxShape,
-    Directions,
     DiscShape,
-    GoalEdge,
-    GoalRegion,
     Name,
     Number,
-    Obstacle,
-    Part,
     PlanFile,
     Point,
     PointShape,
     PolygonShape,
-    Scene,
     Setting,
     Span,
-    Task,
     Units,
 )
 
@@ -49,17 +55,7 @@ _FAST_FILE = re.compile(  # atomic and possessive: a lexer never re-splits a tok
 _WORD_START = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz_")
 
 
-def _new_span(file: str, line: int, column: int, end_line: int, end_column: int) -> Span:
-    """Span(...) without the frozen dataclass's five guarded setattrs (a third of the time of
-    reading a large file goes to making spans); equal, hashable and ordered as Span(...)."""
-    span = _object_new(Span)
-    _object_setattr(span, "__dict__", {"file": file, "line": line, "column": column,
-                                       "end_line": end_line, "end_column": end_column})
-    return span
-
-
-_object_new = object.__new__
-_object_setattr = object.__setattr__
+_tuple_new = tuple.__new__
 
 
 class _GiveUp(Exception):
@@ -100,7 +96,9 @@ class _FastReader:
     def _span(self, first: int, last: int) -> Span:
         """The span from token `first` to token `last` (inclusive)."""
         lines = self.lines
-        return _new_span(self.path, lines[first], self.cols[first], lines[last], self.ends[last])
+        # Span(...) itself, without the named tuple's generated __new__ (half the time)
+        return _tuple_new(Span, (self.path, lines[first], self.cols[first], lines[last],
+                                 self.ends[last]))
 
     def _peek(self) -> str | None:
         return self.texts[self.i] if self.i < self.n else None
@@ -155,8 +153,7 @@ class _FastReader:
         if self.i < self.n and self.texts[self.i] in ("deg", "rad"):
             unit = self.texts[self.i]
             self.i += 1
-        radians = math.radians(number.value) if unit in ("deg", None) else number.value
-        return Angle(radians, unit, number, self._span(first, self.i - 1))
+        return angle_from(number, unit, self._span(first, self.i - 1))
 
     def _shape(self):
         first = self.i
@@ -189,13 +186,11 @@ class _FastReader:
         if word == "bounds":
             a = self._point()
             b = self._point()
-            span = self._span(first, self.i - 1)
-            return Setting("bounds", BoxShape(a, b, span), span)
+            return bounds_from(a, b, self._span(first, self.i - 1))
         if word == "obstacle":
             name = self._name()
             shape = self._shape()
-            span = self._span(first, self.i - 1)
-            return Setting("obstacle", Obstacle(name, shape, span), span)
+            return obstacle_from(name, shape, self._span(first, self.i - 1))
         if word == "friction":
             if self._peek() == "angle":
                 self.i += 1
@@ -223,12 +218,10 @@ class _FastReader:
             if which == "edge":
                 a = self._point()
                 b = self._point()
-                span = self._span(first, self.i - 1)
-                return Setting("goal", GoalEdge(a, b, span), span)
+                return goal_edge_from(a, b, self._span(first, self.i - 1))
             if which == "region":
                 shape = self._shape()
-                span = self._span(first, self.i - 1)
-                return Setting("goal", GoalRegion(shape, span), span)
+                return goal_region_from(shape, self._span(first, self.i - 1))
             raise _GiveUp
         if word == "directions":
             angles = []
@@ -237,12 +230,7 @@ class _FastReader:
                 while self._peek() == ",":
                     self.i += 1
                     angles.append(self._angle())
-            span = self._span(first, self.i - 1)
-            if len(angles) == 1 and angles[0].unit is None:
-                value = Directions(angles[0].number, (), span)
-            else:
-                value = Directions(None, tuple(angles), span)
-            return Setting("directions", value, span)
+            return directions_from(angles, self._span(first, self.i - 1))
         if word == "max":
             self._keyword("steps")
             return self._setting("max steps", self._number(), first)
@@ -257,8 +245,7 @@ class _FastReader:
         self.i += 1
         if word == "polygon":
             pts = self._points()
-            span = self._span(first, self.i - 1)
-            return Setting("polygon", PolygonShape(tuple(pts), span), span)
+            return polygon_from(pts, self._span(first, self.i - 1))
         if word == "center":
             return self._setting("center", self._point(), first)
         raise _GiveUp
@@ -279,11 +266,10 @@ class _FastReader:
                 raise _GiveUp
             stmts.append(stmt())
 
-    def read(self) -> PlanFile | None:
-        units: list[Units] = []
-        scenes: list[Scene] = []
-        tasks: list[Task] = []
-        parts: list[Part] = []
+    def read(self) -> PlanFile:
+        items: list = []  # the declarations in source order
+        blocks = {"scene": (self._scene_stmt, scene_from), "task": (self._task_stmt, task_from),
+                  "part": (self._part_stmt, part_from)}
         while self.i < self.n:
             first = self.i
             word = self._peek()
@@ -292,39 +278,14 @@ class _FastReader:
             self.i += 1
             if word == "units":
                 name = self._name()
-                units.append(Units(name, self._span(first, self.i - 1)))
-            elif word == "scene":
-                name, stmts = self._block(self._scene_stmt)
-                fv = first_values(stmts)
-                scenes.append(Scene(
-                    name=name, bounds=fv.get("bounds"),
-                    obstacles=tuple(s.value for s in stmts if s.keyword == "obstacle"),
-                    friction=fv.get("friction"),
-                    friction_angle=fv.get("friction angle"),
-                    control_error=fv.get("control error"),
-                    sensing_error=fv.get("sensing error"),
-                    statements=stmts, span=self._span(first, self.i - 1)))
-            elif word == "task":
-                name, stmts = self._block(self._task_stmt)
-                f = first_values(stmts)
-                tasks.append(Task(
-                    name=name, scene=f.get("scene"), start=f.get("start"),
-                    goals=tuple(s.value for s in stmts if s.keyword == "goal"),
-                    directions=f.get("directions"), max_steps=f.get("max steps"),
-                    terminate=f.get("terminate"), squeeze=f.get("squeeze"), push=f.get("push"),
-                    gripper_error=f.get("gripper error"), statements=stmts,
-                    span=self._span(first, self.i - 1)))
-            elif word == "part":
-                name, stmts = self._block(self._part_stmt)
-                polygons = [s.value for s in stmts if s.keyword == "polygon"]
-                parts.append(Part(
-                    name=name, polygon=polygons[0] if polygons else None,
-                    center=first_values(stmts).get("center"), statements=stmts,
-                    span=self._span(first, self.i - 1)))
+                items.append(Units(name, self._span(first, self.i - 1)))
+            elif word in blocks:
+                stmt, make = blocks[word]
+                name, stmts = self._block(stmt)
+                items.append(make(name, stmts, self._span(first, self.i - 1)))
             else:
                 raise _GiveUp
-        return PlanFile(self.path, units[0] if units else None, tuple(scenes), tuple(tasks),
-                        tuple(parts))
+        return plan_from(self.path, items)
 
 
 def fast_build(text: str, path: str) -> PlanFile | None:

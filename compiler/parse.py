@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 
-from lark import Lark, Token, Tree
+from lark import Lark, Token
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from .diagnostics import Diagnostic
@@ -81,28 +81,68 @@ def _describe(token: Token) -> str:
     return f"'{token.value}'"
 
 
-#: Statement keywords allowed in each kind of block, to keep "expected ..." to the point.
-BLOCK_KEYWORDS = {
-    "scene": {"bounds", "obstacle", "friction", "control", "sensing"},
-    "task": {"scene", "start", "goal", "directions", "max", "terminate", "squeeze", "push",
-             "gripper"},
-    "part": {"polygon", "center"},
-}
-_ALL_BLOCK_KEYWORDS = set().union(*BLOCK_KEYWORDS.values())
+def grammar_rules() -> dict[str, list[list]]:
+    """The grammar's rules as Lark compiled them: each rule's name and its expansions (lists of
+    terminal and rule symbols; `*`, `+` and `?` are spelled out as helper rules)."""
+    rules: dict[str, list[list]] = {}
+    for rule in parser().rules:
+        rules.setdefault(rule.origin.name, []).append(list(rule.expansion))
+    return rules
+
+
+def _first_terminals(symbol, rules: dict[str, list[list]], seen: frozenset = frozenset()) -> set:
+    """The terminals a `symbol` can begin with (every statement begins with a keyword)."""
+    if symbol.is_term:
+        return {symbol.name}
+    if symbol.name in seen:
+        return set()
+    out: set = set()
+    for expansion in rules[symbol.name]:
+        if expansion:
+            out |= _first_terminals(expansion[0], rules, seen | {symbol.name})
+    return out
+
+
+@lru_cache(maxsize=1)
+def block_keywords() -> dict[str, frozenset[str]]:
+    """The keywords a statement may begin with in each kind of block, read from the grammar
+    (the first terminal of whatever may stand between a declaration's braces), e.g. 'part':
+    {'polygon', 'center'}; used to keep "expected ..." to the point and by recovery."""
+    rules = grammar_rules()
+    table: dict[str, set[str]] = {}
+    for expansions in rules.values():
+        for expansion in expansions:
+            names = [sym.name for sym in expansion]
+            if not (expansion and expansion[0].is_term and "LBRACE" in names):
+                continue
+            kind = _keyword(expansion[0].name)
+            body = expansion[names.index("LBRACE") + 1:names.index("RBRACE")]
+            keywords = {_keyword(t) for sym in body for t in _first_terminals(sym, rules)} - {None}
+            table.setdefault(kind, set()).update(keywords)
+    return {kind: frozenset(words) for kind, words in table.items()}
+
+
+@lru_cache(maxsize=1)
+def _all_block_keywords() -> frozenset[str]:
+    return frozenset().union(*block_keywords().values())
+
+
+_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def _block_kind(text: str, decl_start: int) -> str | None:
-    m = re.match(r"(scene|task|part)\b", text[decl_start:])
-    return m.group(1) if m else None
+    """The kind of block ('scene', 'task', 'part') a declaration starting here is, or None."""
+    m = _WORD.match(text, decl_start)
+    return m.group() if m and m.group() in block_keywords() else None
 
 
 def _filter_expected(expected, block: str | None) -> set[str]:
     """Drop statement keywords of other kinds of block (LALR merges their lookaheads)."""
     if block is None:
         return set(expected)
-    allowed = BLOCK_KEYWORDS[block]
+    allowed, statement_words = block_keywords()[block], _all_block_keywords()
     kept = {e for e in expected
-            if (_keyword(e) not in _ALL_BLOCK_KEYWORDS) or _keyword(e) in allowed}
+            if (_keyword(e) not in statement_words) or _keyword(e) in allowed}
     return kept or set(expected)
 
 
@@ -253,7 +293,7 @@ def _statement_offset(text: str, pos: int, err: UnexpectedInput) -> int:
     of a line and only a value was expected there (then the previous line is unfinished)."""
     line_start = text.rfind("\n", 0, pos) + 1
     expected = getattr(err, "expected", None) or getattr(err, "allowed", None) or set()
-    wants_statement = any(_keyword(e) in _ALL_BLOCK_KEYWORDS or e == "RBRACE" for e in expected)
+    wants_statement = any(_keyword(e) in _all_block_keywords() or e == "RBRACE" for e in expected)
     if text[line_start:pos].strip() or wants_statement:
         return pos
     prev = line_start - 1
@@ -274,26 +314,6 @@ def _error_offset(err: UnexpectedInput, text: str) -> int:
     if pos is None or pos < 0:
         pos = len(text)
     return min(pos, len(text))
-
-
-def parse_text(text: str, path: str) -> tuple[Tree | None, list[Diagnostic], frozenset[str]]:
-    """Parse; return the tree of what parsed, the syntax diagnostics, and broken names.
-
-    Syntax errors are found statement by statement (the offending line is blanked and the
-    parse resumed), so every broken statement is reported once; the tree is then built from
-    the file with every declaration that held an error blanked, so the checks never see a
-    half-parsed declaration.
-    """
-    try:
-        return parser().parse(text), [], frozenset()
-    except UnexpectedInput:
-        pass
-    cleaned, diagnostics, broken = recover(text, path)
-    try:
-        tree = parser().parse(cleaned)
-    except UnexpectedInput:
-        tree = None
-    return tree, diagnostics, broken
 
 
 def _blank_prefix(text: str, end: int) -> str:

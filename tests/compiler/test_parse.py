@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mplan.compiler.build import build
 from mplan.compiler.fastread import fast_build
+from mplan.compiler.frontend import lark_read, read_plan
 from mplan.compiler.lint import lint_text
-from mplan.compiler.parse import MAX_SYNTAX_ERRORS, parse_text, parser
+from mplan.compiler.parse import MAX_SYNTAX_ERRORS
 
 EXAMPLES = sorted((pathlib.Path(__file__).parents[2] / "examples").glob("*.plan"))
 
@@ -196,7 +196,7 @@ EQUIVALENCE_CASES = [path.read_text() for path in EXAMPLES] + [
 def test_fast_reader_equals_lark_path(text):
     fast = fast_build(text, "t.plan")
     assert fast is not None
-    assert fast == build(parser().parse(text), "t.plan")
+    assert fast == lark_read(text, "t.plan")
 
 
 @pytest.mark.parametrize("text", [
@@ -206,7 +206,10 @@ def test_fast_reader_equals_lark_path(text):
 ])
 def test_fast_reader_gives_up_on_anything_else(text):
     assert fast_build(text, "t.plan") is None
-    tree, _, _ = parse_text(text, "t.plan")  # and the Lark path is the one that judges it
+    plan, syntax = read_plan(text, "t.plan")  # and the Lark path is the one that judges it
+    assert all(d.code.startswith("E1") for d in syntax)
+    if not syntax:  # Lark's contextual lexer reads `angle3` as `angle 3`
+        assert plan == lark_read(text, "t.plan")
 
 
 def test_recovery_in_a_large_file_reports_every_error_at_its_place():
@@ -447,3 +450,32 @@ def test_the_cut_off_note_never_shares_a_place_with_a_syntax_error(broken):
     places = [(d.span.line, d.span.column) for d in syntax]
     assert len(places) == len(set(places)) == MAX_SYNTAX_ERRORS + 1
     assert syntax[-1].message.startswith(f"more than {MAX_SYNTAX_ERRORS} syntax errors")
+
+
+# ---- Span: a NamedTuple, used as the frozen dataclass was -----------------------------------
+
+
+def test_span_orders_hashes_and_prints_as_before():
+    from mplan.compiler.diagnostics import Diagnostic
+    from mplan.compiler.model import Span
+
+    a, b = Span("f", 2, 9, 2, 12), Span("f", 10, 1, 10, 3)
+    assert sorted([b, a]) == [a, b] and a < b  # by file, line, column, end: field order
+    assert Span("e", 99, 1, 99, 2) < a
+    assert {Span("f", 2, 9, 2, 12): 1}[a] == 1 and hash(a) == hash(Span("f", 2, 9, 2, 12))
+    assert Span.unknown("f") == Span("f", 1, 1, 1, 1) and Span.unknown().file == "<unknown>"
+    assert repr(a) == "Span(file='f', line=2, column=9, end_line=2, end_column=12)"
+    assert Diagnostic("E100", "m", a).to_json() == {
+        "file": "f", "line": 2, "column": 9, "end_line": 2, "end_column": 12,
+        "severity": "error", "code": "E100", "message": "m"}
+
+
+def test_both_readers_make_real_spans():
+    from mplan.compiler.model import Span
+
+    fast, lark = fast_build(VALID, "t.plan"), lark_read(VALID, "t.plan")
+    for plan in (fast, lark):
+        spans = [plan.units.span, *(d.span for d in plan.declarations),
+                 *(s.span for d in plan.declarations for s in d.statements)]
+        assert spans and all(type(s) is Span for s in spans)
+    assert fast.declarations == lark.declarations
