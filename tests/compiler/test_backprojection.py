@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 import shapely
-from chamfer_scene import DEG, chamfer
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
@@ -15,6 +14,7 @@ from mplan.compiler.solvers.backprojection import Backprojection, strong_backpro
 from mplan.compiler.solvers.forward import stick_set
 from mplan.runtime.compliant import advance, can_stick_at, locate_contact, simulate
 from mplan.runtime.world import World
+from tests.helpers.chamfer_scene import DEG, chamfer
 
 DOWN = -math.pi / 2
 

@@ -436,10 +436,7 @@ def test_best_matching_edge_prefers_overlap_then_distance():
 # ---- coordinates at the edge of float precision (E415) --------------------------------------
 
 def _chamfer(scale=1.0, offset=0.0):
-    import sys
-    from pathlib import Path
-    sys.path.insert(0, str(Path(__file__).parent))
-    from scaled_scene import chamfer_text
+    from tests.helpers.scaled_scene import chamfer_text
     return chamfer_text(scale, offset)
 
 

@@ -4,12 +4,12 @@ import math
 
 import numpy as np
 import pytest
-from chamfer_scene import DEG, chamfer
 from shapely.geometry import LineString, Point, box
 
 from mplan.compiler.solvers.forward import ForwardProjection, forward_projection, stick_set
 from mplan.runtime.compliant import simulate
 from mplan.runtime.world import World
+from tests.helpers.chamfer_scene import DEG, chamfer
 
 DOWN = -math.pi / 2
 

@@ -8,6 +8,7 @@ import re
 import subprocess
 import sys
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -128,6 +129,7 @@ def test_random_bytes_in_process(tmp_path_factory, data):
         assert d.code in CODES
 
 
+@pytest.mark.slow
 def test_random_bytes_through_the_command_line(tmp_path):
     samples = [b"\xff\xfe\x00bounds", b"scene s {\x00}", b"\x80\x81\x82", bytes(range(256)),
                b"task t { scene \xc3\x28 }", b"part p { polygon (0,0) (1,0) (0,1) }\r\n\x0c",
@@ -181,6 +183,7 @@ def _campaign_input_is_fine(tmp_path_factory, kind, seed, size):
     assert problem is None, (kind, seed, size, problem)
 
 
+@pytest.mark.slow
 @settings(max_examples=240, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from(["bytes", "text", "tokens", "declarations"]), st.integers(0, 2**32 - 1),
        st.sampled_from([50, 300, 2000]))
@@ -190,6 +193,7 @@ def test_campaign_generators_in_bounded_time(tmp_path_factory, kind, seed, size)
     _campaign_input_is_fine(tmp_path_factory, kind, seed, size)
 
 
+@pytest.mark.slow
 # Numbers at the edge (`bounds (0,0) (1e200,1)`, `polygon (0, -1e308) ...`, `friction angle
 # 1e309 deg`) once crashed the checks; they get E310/E311 now.
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])

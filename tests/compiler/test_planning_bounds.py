@@ -9,7 +9,6 @@ import sys
 import time
 
 import pytest
-from chamfer_scene import DEG, DIRS, GOAL, START, chamfer
 
 from mplan.compiler.pipeline import compile_file
 from mplan.compiler.solvers import preimage
@@ -25,6 +24,7 @@ from mplan.compiler.solvers.preimage import (
     PlanningBudgetExceeded,
     plan_reach,
 )
+from tests.helpers.chamfer_scene import DEG, DIRS, GOAL, START, chamfer
 
 EXAMPLE = pathlib.Path(__file__).parents[2] / "examples" / "chamfered_hole.plan"
 #: Generous for a loaded 2-core machine; these inputs took 6 s to more than 900 s before.

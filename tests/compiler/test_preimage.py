@@ -3,13 +3,13 @@
 import math
 
 import pytest
-from chamfer_scene import DEG, DIRS, GOAL, START, chamfer
 from shapely.geometry import LineString, Point, box
 
 from mplan.compiler.solvers.backprojection import strong_backprojection
 from mplan.compiler.solvers.forward import stick_set
 from mplan.compiler.solvers.preimage import MoveStep, NoPlan, ReachPlan, plan_reach
 from mplan.runtime.world import World
+from tests.helpers.chamfer_scene import DEG, DIRS, GOAL, START, chamfer
 
 
 def test_one_step_fails_for_the_wide_start_box():

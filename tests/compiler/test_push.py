@@ -1,7 +1,6 @@
 """Push (single fence) planning: radius function, push function, plans, verification."""
 
 import math
-from collections import deque
 
 import numpy as np
 import pytest
@@ -16,6 +15,7 @@ from mplan.compiler.solvers.push import (
 )
 from mplan.compiler.verify.squeeze import verify_push_plan
 from mplan.runtime.squeeze_physics import simulate_push_many
+from tests.helpers.orient_brute import brute_force_length
 
 RECT = [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (0.0, 1.0)]
 L_SHAPE = [(0, 0), (3, 0), (3, 1), (1, 1), (1, 2), (0, 2)]
@@ -31,37 +31,6 @@ def regular(n, r=1.0, rot=0.0, tx=0.0, ty=0.0):
 def brute_radius(vertices, center, phi):
     v = np.asarray(vertices, dtype=float) - center
     return (np.cos(phi)[:, None] * v[None, :, 0] + np.sin(phi)[:, None] * v[None, :, 1]).max(axis=1)
-
-
-def brute_force_length(sf, max_len=20):
-    """BFS over sets of stable orientations modulo T (translation-invariant)."""
-    t = sf.period
-    crit = np.unique(np.mod(sf.breakpoints, t))
-
-    def canon(points):
-        p = np.unique(np.round(np.mod(points, t), 7) % round(t, 7))
-        gaps = np.round(np.diff(np.append(p, p[0] + t)), 7)
-        best = min(range(len(p)), key=lambda i: tuple(np.roll(gaps, -i)))
-        return tuple(np.roll(gaps, -best)), np.mod(p - p[best], t)
-
-    key, rep = canon(-sf.values)
-    if len(key) == 1:
-        return 1
-    seen, frontier = {key}, deque([(rep, 1)])
-    while frontier:
-        pts, depth = frontier.popleft()
-        if depth >= max_len:
-            continue
-        cu = np.sort(np.mod((pts[:, None] + crit[None, :]).ravel(), t))
-        nxt = np.append(cu[1:], cu[0] + t)
-        for u in 0.5 * (cu + nxt)[nxt - cu > 1e-8]:
-            k2, r2 = canon(u - sf.apply(u - pts))
-            if len(k2) == 1:
-                return depth + 1
-            if k2 not in seen:
-                seen.add(k2)
-                frontier.append((r2, depth + 1))
-    raise AssertionError("no plan")
 
 
 def test_centroid_is_of_the_polygon_not_its_hull():

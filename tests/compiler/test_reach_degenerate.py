@@ -8,7 +8,6 @@ import subprocess
 import sys
 
 import pytest
-from scaled_scene import chamfer_text
 from shapely.geometry import box
 
 from mplan.compiler.cli import main
@@ -17,6 +16,7 @@ from mplan.compiler.verify.reach import slowest_speed
 from mplan.runtime import Program
 from mplan.runtime.scripting import run_program
 from mplan.runtime.simulator import Simulator
+from tests.helpers.scaled_scene import chamfer_text
 
 NATURES = ("random", "extremes", "adversarial")
 
@@ -73,6 +73,7 @@ def test_a_start_partly_outside_the_goal_still_moves(tmp_path):
     assert len(task.program.steps) >= 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("goal", ["goal region box (44, 5) (56, 20)",
                                   "goal region box (45, 6) (55, 10)"])
 def test_a_perfect_sensor_with_sense_termination_plans_and_runs(tmp_path, goal):
@@ -82,6 +83,7 @@ def test_a_perfect_sensor_with_sense_termination_plans_and_runs(tmp_path, goal):
     _all_runs_certain(task.program)
 
 
+@pytest.mark.slow
 def test_slow_sliding_is_simulated_to_its_end(tmp_path):
     """From the top right corner, 255 deg slides the robot along the top of 'right' at
     sin(7 deg) - 0.1 cos(7 deg) = 0.0226 of its speed: it needs about 1500 time units, more than

@@ -9,13 +9,13 @@ import subprocess
 import sys
 
 import pytest
-from scaled_scene import chamfer_text
 
 from mplan.compiler.cli import main
 from mplan.compiler.pipeline import compile_file
 from mplan.runtime import Program
 from mplan.runtime.scripting import run_program
 from mplan.runtime.world import World, frame_origin
+from tests.helpers.scaled_scene import chamfer_text
 
 
 def _compile(tmp_path, text, runs_per_step=150):
@@ -39,6 +39,7 @@ CASES = [(1.0, 1e6), (1.0, 1e9), (1e-9, 0.0), (1e-6, 0.0), (1e6, 0.0), (1e-9, 1e
          (1e9, 0.0)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("scale", "offset"), CASES)
 def test_scaled_chamfer_gets_the_same_plan_and_every_run_succeeds(tmp_path, reference, scale, offset):
     task = _plan_of(_compile(tmp_path, chamfer_text(scale, offset)))
@@ -90,6 +91,7 @@ def test_frame_origin_is_zero_near_the_origin_and_exact_far_from_it():
     assert loc.to_world(loc.free_space).equals_exact(w.free_space, 1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("offset", [1e9])
 def test_generated_script_runs_far_from_the_origin(tmp_path, offset):
     src = tmp_path / "far.plan"

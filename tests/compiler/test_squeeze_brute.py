@@ -1,15 +1,11 @@
 """Squeeze plans against the independent simulation and a brute-force optimal search.
 
-The brute force is a breadth-first search over the finite abstraction: a state is
-the set of possible orientations (stable orientations, modulo the period T and
-up to a common translation, which any squeeze angle can absorb); the actions are
-one squeeze angle per cell between critical angles (where some orientation of
-the set meets a maximum of the squeeze function).  It uses only the exact step
-function, not the planner.
+The brute force (tests/helpers/orient_brute.py) is a breadth-first search over the finite
+abstraction of sets of stable orientations; it uses only the exact step function, not the
+planner.
 """
 
 import math
-from collections import deque
 
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
@@ -17,57 +13,11 @@ from hypothesis import strategies as st
 
 from mplan.compiler.solvers.squeeze import DegeneratePart, plan_squeeze, squeeze_function
 from mplan.compiler.verify.squeeze import verify_squeeze_plan
-
-CELL_TOL = 1e-8  # cells narrower than this are (numerically) no room for a squeeze
-ROUND = 1e-7
-
-
-def _canonical(points, t):
-    """Translation-invariant key and representative (first point at 0) of a set on R/tZ."""
-    p = np.sort(np.mod(np.asarray(points, dtype=float), t))
-    keep = [p[0]]
-    for x in p[1:]:
-        if x - keep[-1] > ROUND:
-            keep.append(x)
-    if len(keep) > 1 and keep[0] + t - keep[-1] <= ROUND:
-        keep.pop()
-    p = np.array(keep)
-    gaps = np.diff(np.append(p, p[0] + t))
-    q = np.round(gaps / ROUND).astype(np.int64)
-    n = len(q)
-    best = min(range(n), key=lambda i: tuple(np.roll(q, -i)))
-    key = tuple(np.roll(q, -best))
-    rep = np.mod(p - p[best], t)
-    return key, rep
+from tests.helpers import orient_brute
 
 
 def brute_force_length(vertices, max_len=20):
-    sf = squeeze_function(vertices)
-    t = sf.period
-    crit = np.unique(np.mod(sf.breakpoints, t))
-    first = np.mod(-sf.values, t)  # after any first squeeze: every stable orientation
-    key, rep = _canonical(first, t)
-    if len(key) == 1:
-        return 1
-    seen = {key}
-    frontier = deque([(rep, 1)])
-    while frontier:
-        pts, depth = frontier.popleft()
-        if depth >= max_len:
-            continue
-        # critical squeeze angles: u - x at a maximum
-        cu = np.sort(np.mod((pts[:, None] + crit[None, :]).ravel(), t))
-        nxt = np.append(cu[1:], cu[0] + t)
-        wide = nxt - cu > CELL_TOL
-        for u in 0.5 * (cu[wide] + nxt[wide]):
-            new = u - sf.apply(u - pts)
-            k2, r2 = _canonical(new, t)
-            if len(k2) == 1:
-                return depth + 1
-            if k2 not in seen:
-                seen.add(k2)
-                frontier.append((r2, depth + 1))
-    raise AssertionError("brute force found no plan")
+    return orient_brute.brute_force_length(squeeze_function(vertices), max_len)
 
 
 def near_regular(n, factor=1.03):

@@ -4,12 +4,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from chamfer_scene import DEG, DIRS, GOAL, START, chamfer
 from shapely.geometry import LineString, box
 
 from mplan.compiler.solvers.preimage import ReachPlan, plan_reach
 from mplan.compiler.verify.reach import VerificationFailed, verify_reach_plan
 from mplan.runtime.world import World
+from tests.helpers.chamfer_scene import DEG, DIRS, GOAL, START, chamfer
 
 
 @pytest.fixture(scope="module")
@@ -93,10 +93,9 @@ def test_compile_rejects_a_plan_whose_runs_fail_in_the_interpreter(tmp_path, mon
     """Exact checks and simulation pass, but the robot's readings (here: a sensor off by ten
     times its stated error) contradict the I-state: the task must fail with E701, not be
     emitted as verified."""
-    from scaled_scene import chamfer_text
-
     from mplan.compiler.pipeline import compile_file
     from mplan.runtime.simulator import Simulator
+    from tests.helpers.scaled_scene import chamfer_text
 
     honest = Simulator._sense
     monkeypatch.setattr(Simulator, "_sense",

@@ -15,6 +15,8 @@ import pytest
 
 from mplan.compiler.cli import main
 
+pytestmark = pytest.mark.slow  # every script for hundreds of seeds under each nature
+
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples").glob("*.plan"))
 NATURES = ("random", "extremes", "adversarial")

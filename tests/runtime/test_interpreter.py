@@ -2,7 +2,6 @@ import json
 import math
 
 import pytest
-from box_robot import BoxRobot
 from shapely.geometry import LineString, Point, box
 
 from mplan.runtime import (
@@ -14,6 +13,7 @@ from mplan.runtime import (
     World,
     execute,
 )
+from tests.helpers.box_robot import BoxRobot
 
 DOWN = -math.pi / 2
 

@@ -3,10 +3,10 @@
 import math
 
 import pytest
-from box_robot import BoxRobot
 from shapely.geometry import LineString, box
 
 from mplan.runtime import MotionCommand, Program, Robot, Squeeze, World, execute
+from tests.helpers.box_robot import BoxRobot
 
 DEG = math.pi / 180
 ATAN_HALF = math.atan(0.5)  # diagonal of the 2x1 rectangle: the diameter function's maxima

@@ -13,7 +13,6 @@ import time
 
 import numpy as np
 import pytest
-from box_robot import BoxRobot
 from shapely.geometry import LineString, box
 
 from mplan.runtime import (
@@ -30,6 +29,7 @@ from mplan.runtime import (
 from mplan.runtime.interpreter import BOUND_SLACK_INTERVALS
 from mplan.runtime.program import TIME_BOUND_FACTOR, step_time_bound
 from mplan.runtime.scripting import run_program, script_main
+from tests.helpers.box_robot import BoxRobot
 
 DOWN = -math.pi / 2
 WORLD = World((0, 0, 10, 10), friction_coefficient=0.0, control_error=0.0, sensing_error=0.5)

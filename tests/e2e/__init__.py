@@ -1,0 +1,1 @@
+"""mplan's tests (a package, so helpers import as tests.helpers.*)."""

@@ -1,0 +1,1 @@
+"""Helpers shared by the tests: scenes, robots and independent brute-force references."""
