@@ -193,7 +193,8 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     pieces, edge_tree = _edge_pieces(world, sides, fr.g)
     vkey = {(int(round(v.point[0] / fr.g)), int(round(v.point[1] / fr.g))): vi
             for vi, v in enumerate(world.vertices)}
-    tracks = _find_tracks(noded, fr, edge_tree, vkey) if fr.degenerate else _Tracks.none()
+    tracks = _find_tracks(noded, fr, sets, edge_tree, vkey) if fr.degenerate else \
+        _Tracks.none()
     cx = _Cells(fr, faces, rx, ry, sides, pieces, vkey, tracks)
 
     succ: list[list[int]] = [[] for _ in range(cx.ncell)]
@@ -290,7 +291,7 @@ def _split_sets(goal: BaseGeometry | None, start: BaseGeometry | None, free: Bas
     goal_region = shapely.union_all(gpolys) if gpolys else EMPTY
     line_zone = goal_lines.buffer(10 * tol) if not goal_lines.is_empty else EMPTY
     region_zone = goal_region.buffer(10 * tol) if not goal_region.is_empty else EMPTY
-    for geom in (goal_lines, goal_region, line_zone):
+    for geom in (goal_lines, goal_region, line_zone, region_zone):
         if not geom.is_empty:
             shapely.prepare(geom)
     start_lines = shapely.union_all(slines) if slines else EMPTY
@@ -782,7 +783,10 @@ def _wrap(a):
 # face: the cast rays (and the rays of start points, which polygonize drops as dangles) are
 # cells of their own. A track leads to the next track along the same line, to the world vertex
 # or the edge point (a landing) at its end; a vertex whose free sector contains u leaves along
-# its own track; a landing sticks or slides into the edge piece on its slide side.
+# its own track; a landing sticks or slides into the edge piece on its slide side. A track
+# whose end touches the goal (a region's boundary or vertex, a goal point: the motion stops
+# there) leads to the goal sink; in free space this is the only other way a track ends, since
+# the rays of goal vertices start there and every other ray runs on to an edge.
 
 @dataclass
 class _Tracks:
@@ -794,15 +798,17 @@ class _Tracks:
     landings: list[Point]
     landing_key: list[tuple[int, int]]
     landing_edge: np.ndarray  # edge index per landing
+    to_goal: np.ndarray  # bool per track: its downstream end touches the goal
 
     @staticmethod
     def none() -> _Tracks:
         z = np.zeros((0, 2))
-        return _Tracks([], [], [], z, z, [], [], np.zeros(0, dtype=np.int64))
+        return _Tracks([], [], [], z, z, [], [], np.zeros(0, dtype=np.int64), np.zeros(0, bool))
 
-def _find_tracks(noded, fr: _Frame, edge_tree, vkey) -> _Tracks:
-    """The tracks (noded segments along u inside free space, oriented along u) and the
-    landings at their downstream ends that are neither a track's start nor a vertex."""
+def _find_tracks(noded, fr: _Frame, sets: _Sets, edge_tree, vkey) -> _Tracks:
+    """The tracks (noded segments along u inside free space, oriented along u), which of them
+    end in the goal, and the landings at the other downstream ends that are neither a track's
+    start nor a vertex."""
     free, u, g = fr.free, fr.u, fr.g
     coords, part = shapely.get_coordinates(shapely.get_parts(noded), return_index=True)
     same = np.flatnonzero(part[:-1] == part[1:])
@@ -821,10 +827,11 @@ def _find_tracks(noded, fr: _Frame, edge_tree, vkey) -> _Tracks:
     a, b, mid = a[inside], b[inside], mid[inside]
     up = [tuple(k) for k in np.rint(a / g).astype(np.int64).tolist()]
     down = [tuple(k) for k in np.rint(b / g).astype(np.int64).tolist()]
+    to_goal = _in_goal(sets, b, fr.tol)
     ups = set(up)
     land_key, land_xy = [], []
-    for k, xy in zip(down, b, strict=True):
-        if k not in ups and k not in vkey and k not in land_key:
+    for k, xy, done in zip(down, b, to_goal.tolist(), strict=True):
+        if not done and k not in ups and k not in vkey and k not in land_key:
             land_key.append(k)
             land_xy.append(xy)
     landings = [Point(xy) for xy in land_xy]
@@ -836,7 +843,21 @@ def _find_tracks(noded, fr: _Frame, edge_tree, vkey) -> _Tracks:
         if np.any(np.asarray(dist) > 1e3 * g):  # pragma: no cover - rays end on edges
             raise RuntimeError("a track of the arrangement ends off the free-space boundary")
     lines = [LineString([p, q]) for p, q in zip(a, b, strict=True)]
-    return _Tracks(lines, up, down, a, mid, landings, land_key, edge)
+    return _Tracks(lines, up, down, a, mid, landings, land_key, edge, to_goal)
+
+
+def _in_goal(sets: _Sets, xy: np.ndarray, tol: float) -> np.ndarray:
+    """Which (snap-rounded) points touch the goal: within 10 tol of a goal region, line or point
+    (the tolerance of the other goal labels; a noded goal vertex is off the exact one)."""
+    inside = np.zeros(len(xy), bool)
+    if not len(xy):
+        return inside
+    for zone in (sets.goal_region_zone, sets.goal_line_zone):
+        if not zone.is_empty:
+            inside |= shapely.intersects_xy(zone, xy[:, 0], xy[:, 1])
+    for p in sets.gpoints:
+        inside |= np.hypot(xy[:, 0] - p.x, xy[:, 1] - p.y) <= 10 * tol
+    return inside
 
 def _link_tracks(cx: _Cells, succ: list[list[int]]) -> None:
     tr, nf, v0, t0, l0, vkey, g = cx.tracks, cx.nf, cx.v0, cx.t0, cx.l0, cx.vkey, cx.fr.g
@@ -847,6 +868,9 @@ def _link_tracks(cx: _Cells, succ: list[list[int]]) -> None:
         starting.setdefault(k, []).append(t0 + i)
     landing = {k: l0 + i for i, k in enumerate(tr.landing_key)}
     for i, k in enumerate(tr.down):
+        if tr.to_goal[i]:
+            succ[t0 + i].append(cx.sink)  # touching the goal ends the motion
+            continue
         nxt = starting.get(k) or ([v0 + vkey[k]] if k in vkey else [landing[k]])
         succ[t0 + i].extend(nxt)
     for k, vi in vkey.items():
