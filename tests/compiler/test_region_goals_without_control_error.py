@@ -1,0 +1,327 @@
+"""Goal regions in free space and start regions with no control error (a degenerate cone: one
+trajectory per point). Tracks end on a goal region's boundary or vertex, not only on walls.
+Checked against closed forms, the simulator's single trajectory, mirror symmetry, and compiled
+plans."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+import shapely
+from chamfer_scene import DEG, chamfer
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from shapely import affinity
+from shapely.geometry import LineString, Point, Polygon, box
+
+from mplan.compiler.cli import main
+from mplan.compiler.solvers.backprojection import strong_backprojection
+from mplan.compiler.solvers.forward import forward_projection
+from mplan.compiler.solvers.preimage import _where
+from mplan.runtime.compliant import simulate
+from mplan.runtime.world import World
+
+DOWN = -math.pi / 2
+BLOCK = (("block", ((40, 40), (60, 40), (60, 60), (40, 60))),)
+CLUTTER = (
+    ("a", ((20, 40), (35, 42), (26, 55))),
+    ("b", ((55, 30), (70, 28), (62, 44))),
+    ("c", ((40, 60), (52, 58), (47, 70))),
+    ("d", ((70, 62), (85, 66), (76, 75))),
+    ("e", ((10, 70), (22, 68), (15, 82))),
+    ("f", ((38, 15), (48, 18), (41, 26))),
+)
+TRIANGLE = Polygon([(10, 10), (30, 10), (20, 30)])
+DIAMOND = Polygon([(20, 10), (30, 20), (20, 30), (10, 20)])
+
+
+def scene(obstacles=(), mu=0.2, theta=0.0):
+    return World((0, 0, 100, 100), obstacles, mu, theta, 0.5)
+
+
+def same_region(a, b):
+    return a.symmetric_difference(b).area < 1e-9
+
+
+def one_trajectory(world, points, u, stop=None):
+    """The simulator's single run from each point (theta = 0: nature has no choice; slow
+    slides get time enough to end)."""
+    return simulate(world, np.array(points, dtype=float).reshape(-1, 2), u, nature="random",
+                    rng=0, stop=stop, max_time=1e9, switch_time=1e12, record_paths=True)
+
+
+# --------------------------------------------------------------------------------------------
+# Strong backprojections: closed forms
+
+
+@pytest.mark.parametrize("goal,u_deg,expected", [
+    (box(10, 10, 30, 30), 270, box(10, 10, 30, 100)),
+    (TRIANGLE, 270, box(10, 10, 30, 100)),
+    (DIAMOND, 270, Polygon([(20, 10), (30, 20), (30, 100), (10, 100), (10, 20)])),
+    (box(10, 10, 30, 30), 0, box(0, 10, 30, 30)),
+    (box(10, 10, 30, 30), 225, Polygon([(10, 10), (30, 10), (100, 80), (100, 100), (80, 100),
+                                        (10, 30)])),
+])
+def test_the_sb_of_a_goal_region_in_an_open_box_is_its_backward_sweep(goal, u_deg, expected):
+    """Nothing above the goal: every point whose line along u meets the goal falls onto it;
+    the others reach a wall, which the goal does not touch."""
+    sb = strong_backprojection(scene(), goal, u_deg * DEG)
+    assert same_region(sb.region, expected)
+    assert sb.geometry.buffer(1e-9).covers(goal)
+    past = affinity.translate(goal.centroid, 15 * math.cos(u_deg * DEG),
+                              15 * math.sin(u_deg * DEG))
+    assert not goal.covers(past) and not sb.geometry.covers(past)  # past the goal along u
+
+
+@pytest.mark.parametrize("goal,expected", [
+    (box(45, 10, 55, 30), box(45, 10, 55, 40)),
+    (box(30, 10, 50, 30), shapely.union_all([box(30, 10, 50, 30), box(30, 30, 40, 100),
+                                             box(40, 30, 50, 40)])),
+])
+def test_an_obstacle_above_the_goal_cuts_the_column_by_its_shadow(goal, expected):
+    sb = strong_backprojection(scene(BLOCK), goal, DOWN)
+    assert same_region(sb.region, expected)
+    assert not sb.geometry.covers(Point(50, 60.0))  # on top of the block: sticks there
+    assert not sb.geometry.covers(Point(50, 70))
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_a_wall_and_corner_above_a_goal_corner_lead_into_it_along_the_track(flip):
+    """The block's left wall x = 50 lies straight above the goal's corner (50, 30): the robot
+    slides down the wall, leaves the block's corner (50, 40) along x = 50 and touches the goal
+    at its corner. Only the track links them: the faces left of x = 50 fall to the floor."""
+    def m(g):
+        return affinity.scale(g, -1, 1, origin=(50, 0)) if flip else g
+
+    world = scene(tuple((n, tuple(m(Polygon(c)).exterior.coords)[:-1])
+                        for n, c in (("block", ((50, 40), (70, 40), (70, 60), (50, 60))),)))
+    goal = m(box(50, 10, 60, 30))
+    sb = strong_backprojection(world, goal, DOWN)
+    assert same_region(sb.region, m(box(50, 10, 60, 40)))
+    on_track = [m(Point(50, 50)), m(Point(50, 40)), m(Point(50, 35))]
+    assert all(sb.geometry.covers(p) for p in on_track)
+    assert sb.points.distance(m(Point(50, 40))) < 1e-9  # the corner, a vertex cell
+    assert not sb.geometry.covers(m(Point(49.9, 50)))
+    # the simulator agrees: from the wall and the corner the robot touches the goal
+    assert one_trajectory(world, [(p.x, p.y) for p in on_track], DOWN, stop=goal).touched.all()
+    assert not one_trajectory(world, [m(Point(49.9, 50)).coords[0]], DOWN, stop=goal).touched[0]
+
+
+def test_a_goal_point_in_free_space_is_reached_along_its_track_only():
+    """A lower-dimensional goal: the points whose trajectory passes through it are the track
+    from it up to the block's bottom."""
+    sb = strong_backprojection(scene(BLOCK), Point(50, 20), DOWN)
+    assert sb.region.is_empty
+    assert shapely.hausdorff_distance(sb.boundary, LineString([(50, 40), (50, 20)])) < 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# Strong backprojections: the single simulated trajectory decides membership
+
+
+def random_region(rng, world):
+    c = rng.uniform(5, 95, 2)
+    r = rng.uniform(2, 15)
+    if rng.random() < 0.5:
+        g = box(c[0] - r, c[1] - r / 2, c[0] + r, c[1] + r / 2)
+    else:
+        ang = np.sort(rng.uniform(0, 2 * math.pi, 3))
+        g = Polygon([(c[0] + r * math.cos(a), c[1] + r * math.sin(a)) for a in ang])
+    return g.intersection(world.free_space)  # a goal or start region in free space
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1), mu=st.sampled_from([0.0, 0.1, 0.3, 1.0]),
+       u_deg=st.one_of(st.floats(0, 360), st.sampled_from([0.0, 90.0, 180.0, 270.0, 225.0])))
+def test_sb_membership_of_random_goal_regions_follows_the_one_trajectory(seed, mu, u_deg):
+    rng = np.random.default_rng(seed)
+    world = scene(CLUTTER, mu)
+    goal = random_region(rng, world)
+    if goal.area < 1.0:
+        return
+    u = u_deg * DEG
+    sb = strong_backprojection(world, goal, u)
+    free = world.free_space
+    edge = sb.geometry.boundary.union(free.boundary)
+    # points on SB's boundary (tracks) are decided by closure: keep away from it
+    pts = [p for p in rng.uniform(0, 100, (120, 2))
+           if free.contains(Point(p)) and edge.distance(Point(p)) > 1e-6]
+    res = one_trajectory(world, pts, u, stop=goal)
+    for p, touched in zip(pts, res.touched, strict=True):
+        assert sb.geometry.covers(Point(p)) == bool(touched), (p, u_deg, mu, goal.wkt)
+    # a vertex in SB (every way on from it touches the goal): the one run does too
+    good = [v.point for v in world.vertices
+            if not sb.points.is_empty and sb.points.distance(Point(v.point)) < 1e-9]
+    if good:
+        assert one_trajectory(world, good, u, stop=goal).touched.all(), (good, u_deg)
+
+
+# --------------------------------------------------------------------------------------------
+# Forward projections from start regions
+
+
+@pytest.mark.parametrize("start,u_deg,sticking,region", [
+    (box(30, 70, 70, 80), 270,
+     [LineString([(30, 0), (40, 0)]), LineString([(40, 60), (60, 60)]),
+      LineString([(60, 0), (70, 0)])],
+     box(30, 0, 70, 80).difference(box(40, 0, 60, 60))),
+    (Polygon([(20, 70), (45, 70), (30, 90)]), 270,
+     [LineString([(20, 0), (40, 0)]), LineString([(40, 60), (45, 60)])],
+     shapely.union_all([Polygon([(20, 70), (45, 70), (30, 90)]), box(20, 0, 40, 70),
+                        box(40, 60, 45, 70)])),
+    (box(10, 45, 20, 55), 0, [LineString([(40, 45), (40, 55)])], box(10, 45, 40, 55)),
+])
+def test_forward_projection_of_a_start_region_closed_form(start, u_deg, sticking, region):
+    fp = forward_projection(scene(BLOCK), start, u_deg * DEG)
+    assert shapely.hausdorff_distance(fp.sticking, shapely.union_all(sticking)) < 1e-9
+    assert fp.sticking.length == pytest.approx(sum(s.length for s in sticking))
+    assert same_region(fp.region, region)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**31 - 1), mu=st.sampled_from([0.0, 0.1, 0.3, 1.0]),
+       u_deg=st.one_of(st.floats(0, 360), st.sampled_from([0.0, 90.0, 180.0, 270.0, 225.0])))
+def test_forward_projection_of_random_start_regions_holds_every_trajectory(seed, mu, u_deg):
+    """Every simulated run from the start region stays in the reachable set and, if it
+    sticks, stops in the stick set."""
+    rng = np.random.default_rng(seed)
+    world = scene(CLUTTER, mu)
+    start = random_region(rng, world)
+    if start.area < 1.0:
+        return
+    u = u_deg * DEG
+    fp = forward_projection(world, start, u)
+    pts = []
+    x0, y0, x1, y1 = start.bounds
+    while len(pts) < 40:
+        p = rng.uniform((x0, y0), (x1, y1))
+        if start.contains(Point(p)):
+            pts.append(p)
+    res = one_trajectory(world, pts, u)
+    reach = fp.reachable.buffer(1e-6)
+    for i in range(len(pts)):
+        path = res.paths[i]
+        assert reach.covers(LineString(path) if len(path) > 1 else Point(path[0])), (pts[i],)
+        if res.stuck[i]:
+            assert fp.sticking.distance(Point(res.final_positions[i])) < 1e-6, (pts[i], u_deg)
+
+
+# --------------------------------------------------------------------------------------------
+# Mirror symmetry
+
+
+SQUARE = (("left", ((0, 0), (45, 0), (45, 30), (0, 30))),
+          ("right", ((55, 0), (100, 0), (100, 30), (55, 30))),
+          ("floor", ((45, 0), (55, 0), (55, 10), (45, 10))))
+
+
+def mirror(g):
+    return affinity.scale(g, -1, 1, origin=(50, 0))
+
+
+@pytest.mark.parametrize("theta_deg", [0, 1e-6, 1, 10])
+@pytest.mark.parametrize("case,area_at_0", [("square", 8 * 68), ("chamfer", 1340),
+                                            ("floating", 20 * 30)])
+def test_a_symmetric_scene_and_goal_region_have_a_symmetric_sb(case, area_at_0, theta_deg):
+    """Goal regions in free space: above the hole's floor, a triangle in the chamfered hole
+    (which the walls guide into, 1340 = the hole's area plus the column x in (40, 60) above),
+    and a triangle floating above the square hole."""
+    th = theta_deg * DEG
+    world, goal = {
+        "square": (World((0, 0, 100, 80), SQUARE, 0.1, th, 0.0), box(46, 12, 54, 20)),
+        "chamfer": (chamfer(theta=th), Polygon([(44, 5), (56, 5), (50, 15)])),
+        "floating": (World((0, 0, 100, 80), SQUARE, 0.1, th, 0.0),
+                     Polygon([(40, 50), (60, 50), (50, 60)])),
+    }[case]
+    sb = strong_backprojection(world, goal, DOWN)
+    assert not sb.region.is_empty
+    if theta_deg in (0, 1e-6):
+        assert sb.region.area == pytest.approx(area_at_0, abs=1e-6)
+    assert sb.region.symmetric_difference(mirror(sb.region)).area < 1e-9
+    assert shapely.hausdorff_distance(sb.geometry, mirror(sb.geometry)) < 1e-6
+    for deg in (280, 300):
+        a = strong_backprojection(world, goal, deg * DEG)
+        b = strong_backprojection(world, goal, (540 - deg) * DEG)
+        assert a.region.symmetric_difference(mirror(b.region)).area < 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# Compiling: examples/funnel.plan's scene without its control error line
+
+
+FUNNEL = """units mm
+scene funnel {{
+    bounds (0, 0) (100, 100)
+    obstacle left  polygon (0, 0) (45, 0) (45, 10) (0, 60)
+    obstacle right polygon (55, 0) (100, 0) (100, 60) (55, 10)
+    friction angle 10 deg
+    sensing error 0.5
+}}
+task enter_throat {{
+    scene funnel
+    start disc (50, 80) 8
+    goal region {goal}
+    directions {directions}
+    max steps 2
+    terminate {termination}
+}}
+"""
+FUNNEL_WORLD = World((0, 0, 100, 100), (("left", ((0, 0), (45, 0), (45, 10), (0, 60))),
+                                        ("right", ((55, 0), (100, 0), (100, 60), (55, 10)))),
+                     math.tan(10 * DEG), 0.0, 0.5)
+
+
+def _compile_json(tmp_path, capsys, **fields):
+    src = tmp_path / "funnel.plan"
+    src.write_text(FUNNEL.format(**fields))
+    out = tmp_path / "plan.json"
+    code = main(["compile", str(src), "--emit", "json", "-o", str(out)])
+    return code, (json.loads(out.read_text()) if code == 0 else None), capsys.readouterr()
+
+
+@pytest.mark.parametrize("termination,goal,directions", [
+    ("sense", "box (46, 1) (54, 9)", "8"),
+    ("sense", "disc (50, 5) 4", "8"),
+    ("stick", "polygon (45, 0) (55, 0) (50, 9)", "270 deg"),
+])
+def test_a_goal_region_task_without_control_error_plans_and_verifies(tmp_path, capsys,
+                                                                     termination, goal,
+                                                                     directions):
+    code, doc, cap = _compile_json(tmp_path, capsys, goal=goal, directions=directions,
+                                   termination=termination)
+    assert code == 0, cap.err
+    (task,) = doc["tasks"]
+    assert task["steps"][-1]["termination"]["type"] == termination
+    v = task["verification"]
+    assert v["exact"]["passed"] == v["exact"]["checks"] > 0
+    assert v["simulation"]["successes"] == v["simulation"]["runs"] > 0
+    assert v["execution"]["successes"] == v["execution"]["runs"] > 0
+
+
+def test_a_goal_region_off_the_walls_cannot_be_stuck_in_and_the_reason_is_true(tmp_path,
+                                                                              capsys):
+    """box (46, 1) (54, 9) touches no wall, so no stick plan exists; every place the message
+    says the robot sticks outside the goal is where some simulated run from the start disc
+    stops under some candidate direction."""
+    code, _, cap = _compile_json(tmp_path, capsys, goal="box (46, 1) (54, 9)", directions="8",
+                                 termination="stick")
+    assert code == 1 and "[E700]" in cap.err and "internal error" not in cap.err
+    assert not (tmp_path / "plan.json").exists()
+    places = re.search(r"can stick outside the goal: on (.*?); no sequence", cap.err)
+    named = re.findall(r"(?:^|, )(the .+?) \(\d+ direction\(s\)\)", places.group(1))
+    assert named
+    rng = np.random.default_rng(0)
+    pts = [(50 + 8 * r * math.cos(a), 80 + 8 * r * math.sin(a))
+           for r, a in zip(np.sqrt(rng.uniform(0, 1, 200)), rng.uniform(0, 2 * math.pi, 200),
+                           strict=True)]
+    stops = set()
+    for k in range(8):
+        res = one_trajectory(FUNNEL_WORLD, pts, 2 * math.pi * k / 8)
+        for end, stuck in zip(res.final_positions, res.stuck, strict=True):
+            if stuck:
+                stops.update(_where(FUNNEL_WORLD, Point(end)))
+    assert set(named) <= stops, (named, stops)
