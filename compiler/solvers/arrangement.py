@@ -828,10 +828,11 @@ def _find_tracks(noded, fr: _Frame, sets: _Sets, edge_tree, vkey) -> _Tracks:
     up = [tuple(k) for k in np.rint(a / g).astype(np.int64).tolist()]
     down = [tuple(k) for k in np.rint(b / g).astype(np.int64).tolist()]
     to_goal = _in_goal(sets, b, fr.tol)
-    ups = set(up)
+    taken = set(up)  # an end where a track starts continues on it
     land_key, land_xy = [], []
     for k, xy, done in zip(down, b, to_goal.tolist(), strict=True):
-        if not done and k not in ups and k not in vkey and k not in land_key:
+        if not done and k not in taken and k not in vkey:
+            taken.add(k)  # one landing per point
             land_key.append(k)
             land_xy.append(xy)
     landings = [Point(xy) for xy in land_xy]

@@ -146,8 +146,8 @@ def test_sb_membership_of_random_goal_regions_follows_the_one_trajectory(seed, m
     u = u_deg * DEG
     sb = strong_backprojection(world, goal, u)
     free = world.free_space
-    edge = sb.geometry.boundary.union(free.boundary)
     # points on SB's boundary (tracks) are decided by closure: keep away from it
+    edge = shapely.union_all([sb.region.boundary, sb.boundary, sb.points, free.boundary])
     pts = [p for p in rng.uniform(0, 100, (120, 2))
            if free.contains(Point(p)) and edge.distance(Point(p)) > 1e-6]
     res = one_trajectory(world, pts, u, stop=goal)
