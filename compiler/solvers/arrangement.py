@@ -735,6 +735,7 @@ def _link_vertex_sectors(cx: _Cells, succ: list[list[int]]) -> None:
     vxs = np.array(sorted({k[0] for k in cx.vkey}), dtype=np.int64)
     cand = np.flatnonzero(np.isin(s.key0[:, 0], vxs))
     lo, hi = u - gtheta, u + gtheta
+    grazing = _grazing_vertices(cx.fr)
     for sidx in cand:
         vi = cx.vkey.get((int(s.key0[sidx, 0]), int(s.key0[sidx, 1])))
         if vi is None:
@@ -743,10 +744,30 @@ def _link_vertex_sectors(cx: _Cells, succ: list[list[int]]) -> None:
         f = int(s.face[sidx])
         cell = v0 + vi
         eps = 1e-7 + 8.0 * g / max(min(s.length[sidx], s.length[s.prev[sidx]]), 1e-300)
-        if _sector_meets(st, width, lo, hi, eps):
+        if _sector_meets(st, width, lo, hi, eps) or (
+                grazing[vi] and _sector_meets(st, width, lo, hi, -eps)):
             succ[cell].append(f)
         if _sector_meets(st, width, lo + math.pi, hi + math.pi, eps):
             succ[f].append(cell)
+
+
+def _grazing_vertices(fr: _Frame) -> np.ndarray:
+    """Per vertex, for a degenerate cone: u runs along an incident wall, away from the vertex,
+    within the sector tests' tolerance (1e-6 rad), but leaves the wall (contact breaks: more
+    than the mechanics' 1e-9 rad off it). The robot then leaves the vertex into the face along
+    the wall; the strict sector test would take u as running on the wall, where it cannot
+    slide, and leave the vertex with no motion at all."""
+    world = fr.world
+    out = np.zeros(len(world.vertices), bool)
+    if not fr.degenerate:
+        return out
+    ux, uy = math.cos(fr.u), math.sin(fr.u)
+    for vi, v in enumerate(world.vertices):
+        for e, sign in ((v.outgoing, 1.0), (v.incoming, -1.0)):
+            tx, ty = (sign * c for c in world.edges[e].tangent)
+            along = tx * ux + ty * uy > 0 and abs(tx * uy - ty * ux) < 1e-6
+            out[vi] |= along and fr.breaks[e]
+    return out
 
 
 def _face_sector(s: _Sides, sidx: int) -> tuple[float, float]:

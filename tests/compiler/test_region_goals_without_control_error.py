@@ -119,6 +119,21 @@ def test_a_goal_point_in_free_space_is_reached_along_its_track_only():
     assert shapely.hausdorff_distance(sb.boundary, LineString([(50, 40), (50, 20)])) < 1e-9
 
 
+@pytest.mark.parametrize("u,corner", [(2e-9, (0, 0)), (1e-8, (0, 0)), (5e-8, (0, 0)),
+                                      (-1e-8, (0, 100)), (math.pi + 1e-8, (100, 100))])
+def test_a_corner_whose_wall_u_grazes_still_moves(u, corner):
+    """u a hair (more than the mechanics' 1e-9 rad, less than the sector tests' 1e-7) off a
+    wall's direction, leaving it: from the corner the robot crosses to the far wall and sticks
+    there. The corner is not in SB (it once had no motion at all, which counted as never
+    failing)."""
+    world = scene(mu=0.1)
+    goal = box(40, 40, 60, 60)
+    sb = strong_backprojection(world, goal, u)
+    assert sb.points.is_empty or sb.points.distance(Point(corner)) > 1e-9
+    res = one_trajectory(world, [corner], u, stop=goal)
+    assert res.stuck[0] and not res.touched[0]
+
+
 # --------------------------------------------------------------------------------------------
 # Strong backprojections: the single simulated trajectory decides membership
 
