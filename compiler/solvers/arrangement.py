@@ -752,10 +752,11 @@ def _link_vertex_sectors(cx: _Cells, succ: list[list[int]]) -> None:
 
 
 def _grazing_vertices(fr: _Frame) -> np.ndarray:
-    """Per vertex, for a degenerate cone: u runs along an incident wall, away from the vertex,
-    within the sector tests' tolerance (1e-6 rad), but leaves the wall (contact breaks: more
-    than the mechanics' 1e-9 rad off it). The robot then leaves the vertex into the face along
-    the wall; the strict sector test would take u as running on the wall, where it cannot
+    """Per vertex, for a degenerate cone: u runs nearly along an incident wall (within 1e-3
+    rad, more than the sector tests' tolerance of 1e-7 rad plus 8 grid steps over a side's
+    length), away from the vertex, and leaves the wall (contact breaks: u is more than the
+    mechanics' 1e-9 rad off it). Within that tolerance the robot leaves the vertex into the face
+    along the wall; the strict sector test would take u as running on the wall, where it cannot
     slide, and leave the vertex with no motion at all."""
     world = fr.world
     out = np.zeros(len(world.vertices), bool)
@@ -765,7 +766,7 @@ def _grazing_vertices(fr: _Frame) -> np.ndarray:
     for vi, v in enumerate(world.vertices):
         for e, sign in ((v.outgoing, 1.0), (v.incoming, -1.0)):
             tx, ty = (sign * c for c in world.edges[e].tangent)
-            along = tx * ux + ty * uy > 0 and abs(tx * uy - ty * ux) < 1e-6
+            along = tx * ux + ty * uy > 0 and abs(tx * uy - ty * ux) < 1e-3
             out[vi] |= along and fr.breaks[e]
     return out
 
