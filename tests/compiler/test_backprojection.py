@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from block_scenes import CLUTTER, SQUARE, symmetric_region_case
 from chamfer_scene import DEG, chamfer
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
@@ -168,14 +169,6 @@ def test_empty_when_goal_unreachable():
     assert sb.region.is_empty
 
 
-CLUTTER = (
-    ("a", ((20, 40), (35, 42), (26, 55))),
-    ("b", ((55, 30), (70, 28), (62, 44))),
-    ("c", ((40, 60), (52, 58), (47, 70))),
-    ("d", ((70, 62), (85, 66), (76, 75))),
-    ("e", ((10, 70), (22, 68), (15, 82))),
-    ("f", ((38, 15), (48, 18), (41, 26))),
-)
 
 
 @pytest.mark.parametrize("theta_deg", [6, 0])
@@ -205,9 +198,6 @@ def test_brute_force_in_a_cluttered_scene(direction_deg, mu, theta_deg):
 # --------------------------------------------------------------------------------------------
 # A degenerate cone: no control error, the two extreme rays coincide (and run along walls)
 
-SQUARE = (("left", ((0, 0), (45, 0), (45, 30), (0, 30))),
-          ("right", ((55, 0), (100, 0), (100, 30), (55, 30))),
-          ("floor", ((45, 0), (55, 0), (55, 10), (45, 10))))
 SQUARE_GOAL = LineString([(45, 10), (55, 10)])
 
 
@@ -242,11 +232,16 @@ def mirror(g, x=50.0):
 
 
 @pytest.mark.parametrize("theta_deg", [0, 1e-6, 1, 10])
-@pytest.mark.parametrize("scene", ["square", "chamfer"])
+@pytest.mark.parametrize("scene", ["square", "chamfer", "square region", "chamfer region",
+                                   "floating region"])
 def test_mirror_symmetric_scene_has_a_mirror_symmetric_sb(scene, theta_deg):
+    """Edge goals, and goal regions in free space (tracks that end on the goal's boundary)."""
     th = theta_deg * DEG
-    w, goal = (square_hole(th), SQUARE_GOAL) if scene == "square" else (chamfer(theta=th),
-                                                                        CHAMFER_GOAL)
+    if scene.endswith(" region"):
+        w, goal = symmetric_region_case(scene.split()[0], th)
+    else:
+        w, goal = (square_hole(th), SQUARE_GOAL) if scene == "square" else (chamfer(theta=th),
+                                                                            CHAMFER_GOAL)
     sb = strong_backprojection(w, goal, DOWN)
     assert not sb.region.is_empty
     assert sb.region.symmetric_difference(mirror(sb.region)).area < 1e-9

@@ -12,7 +12,8 @@ import re
 import numpy as np
 import pytest
 import shapely
-from chamfer_scene import DEG, chamfer
+from block_scenes import CLUTTER, symmetric_region_case
+from chamfer_scene import DEG
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from shapely import affinity
@@ -27,14 +28,6 @@ from mplan.runtime.world import World
 
 DOWN = -math.pi / 2
 BLOCK = (("block", ((40, 40), (60, 40), (60, 60), (40, 60))),)
-CLUTTER = (
-    ("a", ((20, 40), (35, 42), (26, 55))),
-    ("b", ((55, 30), (70, 28), (62, 44))),
-    ("c", ((40, 60), (52, 58), (47, 70))),
-    ("d", ((70, 62), (85, 66), (76, 75))),
-    ("e", ((10, 70), (22, 68), (15, 82))),
-    ("f", ((38, 15), (48, 18), (41, 26))),
-)
 TRIANGLE = Polygon([(10, 10), (30, 10), (20, 30)])
 DIAMOND = Polygon([(20, 10), (30, 20), (20, 30), (10, 20)])
 
@@ -138,6 +131,22 @@ def test_a_corner_whose_wall_u_grazes_still_moves(u, corner):
 # Strong backprojections: the single simulated trajectory decides membership
 
 
+def random_cases(test):
+    """A random region (from `seed`), friction and command, some commands along the walls."""
+    return settings(max_examples=40, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])(given(
+        seed=st.integers(0, 2**31 - 1), mu=st.sampled_from([0.0, 0.1, 0.3, 1.0]),
+        u_deg=st.one_of(st.floats(0, 360), st.sampled_from([0.0, 90.0, 180.0, 270.0, 225.0])),
+    )(test))
+
+
+def random_case(seed, mu, u_deg):
+    """The cluttered scene with friction mu, a random region in it, the command in radians."""
+    rng = np.random.default_rng(seed)
+    world = scene(CLUTTER, mu)
+    return rng, world, random_region(rng, world), u_deg * DEG
+
+
 def random_region(rng, world):
     c = rng.uniform(5, 95, 2)
     r = rng.uniform(2, 15)
@@ -149,17 +158,12 @@ def random_region(rng, world):
     return g.intersection(world.free_space)  # a goal or start region in free space
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**31 - 1), mu=st.sampled_from([0.0, 0.1, 0.3, 1.0]),
-       u_deg=st.one_of(st.floats(0, 360), st.sampled_from([0.0, 90.0, 180.0, 270.0, 225.0])))
+@random_cases
 @example(seed=10779, mu=0.0, u_deg=1.192092896e-07)  # slides up the right wall at 2e-9
 def test_sb_membership_of_random_goal_regions_follows_the_one_trajectory(seed, mu, u_deg):
-    rng = np.random.default_rng(seed)
-    world = scene(CLUTTER, mu)
-    goal = random_region(rng, world)
+    rng, world, goal, u = random_case(seed, mu, u_deg)
     if goal.area < 1.0:
         return
-    u = u_deg * DEG
     sb = strong_backprojection(world, goal, u)
     free = world.free_space
     # points on SB's boundary (tracks) are decided by closure: keep away from it
@@ -201,18 +205,13 @@ def test_forward_projection_of_a_start_region_closed_form(start, u_deg, sticking
     assert same_region(fp.region, region)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**31 - 1), mu=st.sampled_from([0.0, 0.1, 0.3, 1.0]),
-       u_deg=st.one_of(st.floats(0, 360), st.sampled_from([0.0, 90.0, 180.0, 270.0, 225.0])))
+@random_cases
 def test_forward_projection_of_random_start_regions_holds_every_trajectory(seed, mu, u_deg):
     """Every simulated run from the start region stays in the reachable set and, if it
     sticks, stops in the stick set."""
-    rng = np.random.default_rng(seed)
-    world = scene(CLUTTER, mu)
-    start = random_region(rng, world)
+    rng, world, start, u = random_case(seed, mu, u_deg)
     if start.area < 1.0:
         return
-    u = u_deg * DEG
     fp = forward_projection(world, start, u)
     pts = []
     x0, y0, x1, y1 = start.bounds
@@ -230,42 +229,22 @@ def test_forward_projection_of_random_start_regions_holds_every_trajectory(seed,
 
 
 # --------------------------------------------------------------------------------------------
-# Mirror symmetry
+# The mirror-symmetric scenes
 
 
-SQUARE = (("left", ((0, 0), (45, 0), (45, 30), (0, 30))),
-          ("right", ((55, 0), (100, 0), (100, 30), (55, 30))),
-          ("floor", ((45, 0), (55, 0), (55, 10), (45, 10))))
-
-
-def mirror(g):
-    return affinity.scale(g, -1, 1, origin=(50, 0))
-
-
-@pytest.mark.parametrize("theta_deg", [0, 1e-6, 1, 10])
-@pytest.mark.parametrize("case,area_at_0", [("square", 8 * 68), ("chamfer", 1340),
-                                            ("floating", 20 * 30)])
-def test_a_symmetric_scene_and_goal_region_have_a_symmetric_sb(case, area_at_0, theta_deg):
-    """Goal regions in free space: above the hole's floor, a triangle in the chamfered hole
-    (which the walls guide into, 1340 = the hole's area plus the column x in (40, 60) above),
-    and a triangle floating above the square hole."""
-    th = theta_deg * DEG
-    world, goal = {
-        "square": (World((0, 0, 100, 80), SQUARE, 0.1, th, 0.0), box(46, 12, 54, 20)),
-        "chamfer": (chamfer(theta=th), Polygon([(44, 5), (56, 5), (50, 15)])),
-        "floating": (World((0, 0, 100, 80), SQUARE, 0.1, th, 0.0),
-                     Polygon([(40, 50), (60, 50), (50, 60)])),
-    }[case]
-    sb = strong_backprojection(world, goal, DOWN)
-    assert not sb.region.is_empty
-    if theta_deg in (0, 1e-6):
-        assert sb.region.area == pytest.approx(area_at_0, abs=1e-6)
-    assert sb.region.symmetric_difference(mirror(sb.region)).area < 1e-9
-    assert shapely.hausdorff_distance(sb.geometry, mirror(sb.geometry)) < 1e-6
-    for deg in (280, 300):
-        a = strong_backprojection(world, goal, deg * DEG)
-        b = strong_backprojection(world, goal, (540 - deg) * DEG)
-        assert a.region.symmetric_difference(mirror(b.region)).area < 1e-9
+@pytest.mark.parametrize("theta_deg", [0, 1e-6])
+@pytest.mark.parametrize("case", ["square", "chamfer", "floating"])
+def test_goal_regions_of_the_symmetric_scenes_closed_form(case, theta_deg):
+    """Straight down onto goal regions in free space (test_backprojection checks their mirror
+    symmetry for theta in 0, 1e-6, 1, 10 deg): above the square hole's floor, a column up to
+    the top; a triangle in the chamfered hole, which the walls guide into, the hole plus the
+    column x in (40, 60); a triangle floating above the hole, the column above its base."""
+    world, goal = symmetric_region_case(case, theta_deg * DEG)
+    expected = {"square": box(46, 12, 54, 80),
+                "chamfer": Polygon([(40, 80), (40, 30), (44, 20), (44, 5), (56, 5), (56, 20),
+                                    (60, 30), (60, 80)]),
+                "floating": box(40, 50, 60, 80)}[case]
+    assert same_region(strong_backprojection(world, goal, DOWN).region, expected)
 
 
 # --------------------------------------------------------------------------------------------
