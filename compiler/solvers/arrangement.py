@@ -193,7 +193,7 @@ def build_arrangement(world: World, u: float, *, mode: str, goal: BaseGeometry |
     pieces, edge_tree = _edge_pieces(world, sides, fr.g)
     vkey = {(int(round(v.point[0] / fr.g)), int(round(v.point[1] / fr.g))): vi
             for vi, v in enumerate(world.vertices)}
-    tracks = _find_tracks(noded, fr, sets, edge_tree, vkey) if fr.degenerate else \
+    tracks = _find_tracks(noded, fr, sets, faces, edge_tree, vkey) if fr.degenerate else \
         _Tracks.none()
     cx = _Cells(fr, faces, rx, ry, sides, pieces, vkey, tracks)
 
@@ -735,7 +735,8 @@ def _link_vertex_sectors(cx: _Cells, succ: list[list[int]]) -> None:
     vxs = np.array(sorted({k[0] for k in cx.vkey}), dtype=np.int64)
     cand = np.flatnonzero(np.isin(s.key0[:, 0], vxs))
     lo, hi = u - gtheta, u + gtheta
-    grazing = _grazing_vertices(cx.fr)
+    moving = [bool(succ[v0 + vi]) for vi in range(cx.nv)]  # along a track or a wall
+    loose: dict[int, list[int]] = {}
     for sidx in cand:
         vi = cx.vkey.get((int(s.key0[sidx, 0]), int(s.key0[sidx, 1])))
         if vi is None:
@@ -744,31 +745,18 @@ def _link_vertex_sectors(cx: _Cells, succ: list[list[int]]) -> None:
         f = int(s.face[sidx])
         cell = v0 + vi
         eps = 1e-7 + 8.0 * g / max(min(s.length[sidx], s.length[s.prev[sidx]]), 1e-300)
-        if _sector_meets(st, width, lo, hi, eps) or (
-                grazing[vi] and _sector_meets(st, width, lo, hi, -eps)):
+        if _sector_meets(st, width, lo, hi, eps):
             succ[cell].append(f)
+        elif cx.fr.degenerate and _sector_meets(st, width, lo, hi, -eps):
+            loose.setdefault(vi, []).append(f)
         if _sector_meets(st, width, lo + math.pi, hi + math.pi, eps):
             succ[f].append(cell)
-
-
-def _grazing_vertices(fr: _Frame) -> np.ndarray:
-    """Per vertex, for a degenerate cone: u runs nearly along an incident wall (within 1e-3
-    rad, more than the sector tests' tolerance of 1e-7 rad plus 8 grid steps over a side's
-    length), away from the vertex, and leaves the wall (contact breaks: u is more than the
-    mechanics' 1e-9 rad off it). Within that tolerance the robot leaves the vertex into the face
-    along the wall; the strict sector test would take u as running on the wall, where it cannot
-    slide, and leave the vertex with no motion at all."""
-    world = fr.world
-    out = np.zeros(len(world.vertices), bool)
-    if not fr.degenerate:
-        return out
-    ux, uy = math.cos(fr.u), math.sin(fr.u)
-    for vi, v in enumerate(world.vertices):
-        for e, sign in ((v.outgoing, 1.0), (v.incoming, -1.0)):
-            tx, ty = (sign * c for c in world.edges[e].tangent)
-            along = tx * ux + ty * uy > 0 and abs(tx * uy - ty * ux) < 1e-3
-            out[vi] |= along and fr.breaks[e]
-    return out
+    # u within the tolerance of a side at the vertex, with nothing running along that side (it
+    # grazes a wall it leaves, more than the mechanics' 1e-9 rad off it, or a ray tilted by
+    # snapping onto a vertex): the robot enters the faces on either side of it
+    for vi, faces in loose.items():
+        if not moving[vi] and not succ[v0 + vi]:
+            succ[v0 + vi].extend(faces)
 
 
 def _face_sector(s: _Sides, sidx: int) -> tuple[float, float]:
@@ -821,13 +809,15 @@ class _Tracks:
     landing_key: list[tuple[int, int]]
     landing_edge: np.ndarray  # edge index per landing
     to_goal: np.ndarray  # bool per track: its downstream end touches the goal
+    onward: dict[tuple[int, int], list[int]]  # other ends in free space: the faces beyond
 
     @staticmethod
     def none() -> _Tracks:
         z = np.zeros((0, 2))
-        return _Tracks([], [], [], z, z, [], [], np.zeros(0, dtype=np.int64), np.zeros(0, bool))
+        return _Tracks([], [], [], z, z, [], [], np.zeros(0, dtype=np.int64), np.zeros(0, bool),
+                       {})
 
-def _find_tracks(noded, fr: _Frame, sets: _Sets, edge_tree, vkey) -> _Tracks:
+def _find_tracks(noded, fr: _Frame, sets: _Sets, faces, edge_tree, vkey) -> _Tracks:
     """The tracks (noded segments along u inside free space, oriented along u), which of them
     end in the goal, and the landings at the other downstream ends that are neither a track's
     start nor a vertex."""
@@ -857,16 +847,40 @@ def _find_tracks(noded, fr: _Frame, sets: _Sets, edge_tree, vkey) -> _Tracks:
             taken.add(k)  # one landing per point
             land_key.append(k)
             land_xy.append(xy)
-    landings = [Point(xy) for xy in land_xy]
-    edge = np.zeros(len(landings), dtype=np.int64)
-    if landings:
-        (qi, ti), dist = edge_tree.query_nearest(landings, return_distance=True,
-                                                 all_matches=False)
-        edge[qi] = ti
-        if np.any(np.asarray(dist) > 1e3 * g):  # pragma: no cover - rays end on edges
-            raise RuntimeError("a track of the arrangement ends off the free-space boundary")
+    edge = np.zeros(len(land_key), dtype=np.int64)
+    dist = np.zeros(len(land_key))
+    if land_key:
+        (qi, ti), d_ = edge_tree.query_nearest(shapely.points(np.array(land_xy)),
+                                               return_distance=True, all_matches=False)
+        edge[qi], dist[qi] = ti, d_
+    off = dist > 1e3 * g
+    onward = _onward_faces(faces, np.array(land_xy).reshape(-1, 2)[off], fr)
+    onward = dict(zip([k for k, o in zip(land_key, off, strict=True) if o], onward, strict=True))
+    keep = np.flatnonzero(~off)
+    landings = [Point(land_xy[i]) for i in keep]
     lines = [LineString([p, q]) for p, q in zip(a, b, strict=True)]
-    return _Tracks(lines, up, down, a, mid, landings, land_key, edge, to_goal)
+    return _Tracks(lines, up, down, a, mid, landings, [land_key[i] for i in keep], edge[keep],
+                   to_goal, onward)
+
+
+def _onward_faces(faces, xy: np.ndarray, fr: _Frame) -> list[list[int]]:
+    """Where the motion goes on from track ends in free space that no track continues: snap
+    rounding can kink the rest of a ray onto a nearly parallel goal or start side (within a
+    few grid steps of u). The robot moves on along u, a few grid steps from that side: the
+    faces within 10 grid steps of the point 1,000 grid steps on (both sides of it, a superset
+    within the grid)."""
+    if not len(xy):
+        return []
+    g = fr.g
+    probe = xy + 1e3 * g * np.array([math.cos(fr.u), math.sin(fr.u)])
+    near = shapely.buffer(shapely.points(probe), 10 * g)
+    qi, fi = shapely.STRtree(faces).query(near, predicate="intersects")
+    out: list[list[int]] = [[] for _ in range(len(xy))]
+    for q, f in zip(qi.tolist(), fi.tolist(), strict=True):
+        out[q].append(f)
+    if not all(out):  # pragma: no cover - every ray runs on to an edge
+        raise RuntimeError("a track of the arrangement ends off the free-space boundary")
+    return out
 
 
 def _in_goal(sets: _Sets, xy: np.ndarray, tol: float) -> np.ndarray:
@@ -894,7 +908,8 @@ def _link_tracks(cx: _Cells, succ: list[list[int]]) -> None:
         if tr.to_goal[i]:
             succ[t0 + i].append(cx.sink)  # touching the goal ends the motion
             continue
-        nxt = starting.get(k) or ([v0 + vkey[k]] if k in vkey else [landing[k]])
+        nxt = starting.get(k) or ([v0 + vkey[k]] if k in vkey else
+                                  tr.onward.get(k) or [landing[k]])
         succ[t0 + i].extend(nxt)
     for k, vi in vkey.items():
         succ[v0 + vi].extend(starting.get(k, ()))

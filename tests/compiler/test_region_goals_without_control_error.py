@@ -127,6 +127,42 @@ def test_a_corner_whose_wall_u_grazes_still_moves(u, corner):
     assert res.stuck[0] and not res.touched[0]
 
 
+def test_a_vertex_below_a_snapped_ray_still_moves():
+    """u = 270 deg - 1e-8 rad: the ray cast up from b's corner (70, 28) passes 3e-7 right of
+    d's corner (70, 62) and is snapped onto it, so it runs exactly vertical, 1e-8 rad off u.
+    From (70, 62) the robot falls to the floor and sticks: the corner is not in SB (it once had
+    no motion at all)."""
+    world = scene(CLUTTER, 0.1)
+    goal = Polygon([(29.5, 29.2), (20.2, 23.0), (12.1, 34.1)])
+    u = 1.5 * math.pi - 1e-8
+    sb = strong_backprojection(world, goal, u)
+    assert sb.points.is_empty or sb.points.distance(Point(70, 62)) > 1e-9
+    res = one_trajectory(world, [(70, 62)], u, stop=goal)
+    assert res.stuck[0] and not res.touched[0]
+
+
+@pytest.mark.parametrize("start,u", [
+    (box(53.4669653, 30.0058764, 72.9943239, 39.7695557), math.pi / 2 - 1e-8),
+    (box(53.1863795, 50.1789181, 81.3413623, 64.2564095), 1.5 * math.pi - 1e-8),
+])
+def test_start_sides_nearly_along_u_are_followed(start, u):
+    """The start box's sides are 1e-8 rad off u: snap rounding kinks the rays from its corners
+    onto them, and the tracks end in free space (this once raised "a track of the arrangement
+    ends off the free-space boundary"). Every simulated run stays in the forward projection."""
+    world = scene(CLUTTER, 0.1)
+    fp = forward_projection(world, start, u)
+    rng = np.random.default_rng(1)
+    free_start = start.intersection(world.free_space)
+    x0, y0, x1, y1 = start.bounds
+    pts = [p for p in rng.uniform((x0, y0), (x1, y1), (60, 2)) if free_start.contains(Point(p))]
+    res = one_trajectory(world, pts, u)
+    reach = fp.reachable.buffer(1e-6)
+    for i, p in enumerate(pts):
+        assert reach.covers(LineString(res.paths[i])), p
+        if res.stuck[i]:
+            assert fp.sticking.distance(Point(res.final_positions[i])) < 1e-6, p
+
+
 # --------------------------------------------------------------------------------------------
 # Strong backprojections: the single simulated trajectory decides membership
 
