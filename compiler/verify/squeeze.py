@@ -254,15 +254,8 @@ def verify_squeeze_plan(vertices, plan: SqueezePlan, *, samples: int = 10000, se
     """Return ``plan`` with ``verification`` filled in, or raise VerificationFailed."""
     model = part_model(vertices)  # raises DegeneratePart early
     sf = WidthFunction(model.hull).squeeze_function()
-    what = "quasi-static width descent"
-    sim = squeeze_physics.simulate_squeeze_many
-    out = _verify(_part_of(vertices, plan), plan, sf, sim, samples, seed, what)
-    report = dict(out.verification)
-    facts = _check_model(vertices, plan, model)
-    if model.symmetrized:
-        report["part_model"] = facts
-    report.update(_given_part_check(vertices, plan, model, sim, samples, seed, what))
-    return dataclasses.replace(out, verification=report)
+    return _verify_against(vertices, plan, model, sf, squeeze_physics.simulate_squeeze_many,
+                           samples, seed, "quasi-static width descent")
 
 
 def verify_push_plan(vertices, plan: SqueezePlan, *, center=None, samples: int = 10000, seed: int = 0) -> SqueezePlan:
@@ -275,7 +268,13 @@ def verify_push_plan(vertices, plan: SqueezePlan, *, center=None, samples: int =
     def sim(v, x, u):
         return squeeze_physics.simulate_push_many(v, x, u, center=center)
 
-    what = "quasi-static radius descent"
+    return _verify_against(vertices, plan, model, sf, sim, samples, seed,
+                           "quasi-static radius descent")
+
+
+def _verify_against(vertices, plan, model, sf, sim, samples: int, seed: int, what: str):
+    """The checks squeeze and push plans share: the plan on the part it was made for, the
+    symmetrized model's distance from the part as written, and the part as written."""
     out = _verify(_part_of(vertices, plan), plan, sf, sim, samples, seed, what)
     report = dict(out.verification)
     facts = _check_model(vertices, plan, model)
