@@ -8,6 +8,7 @@ import pytest
 
 from mplan.compiler.diagnostics import CODES
 from mplan.compiler.lint import lint_file, lint_text
+from tests.helpers.square_hole import square_hole_plan
 
 BASE = """\
 units mm
@@ -374,23 +375,7 @@ def test_every_code_the_checker_can_emit_is_tested():
     assert set(CODES) - compile_time - tested == set()
 
 
-SQUARE_HOLE = """\
-units mm
-scene square {
-    bounds (0, 0) (100, 80)
-    obstacle left box (0, 0) (45, 30)
-    obstacle right box (55, 0) (100, 30)
-    obstacle floor box (45, 0) (55, 10)
-    friction 0.1
-}
-task t {
-    scene square
-    start point (50, 50)
-    goal edge (40, 10) (55, 10)
-    directions 270 deg
-    max steps 1
-}
-"""
+SQUARE_HOLE = square_hole_plan(goal="goal edge (40, 10) (55, 10)")
 
 
 @pytest.mark.parametrize(("scale", "offset"), [(1, 0), (1, 1e9), (1e-9, 0), (1e6, 0)])

@@ -13,27 +13,13 @@ from shapely import wkt
 
 from mplan.compiler.cli import _build_parser, main
 from mplan.compiler.commands import backproject_cmd
+from tests.helpers.square_hole import square_hole_plan
 
 ROOT = Path(__file__).resolve().parents[2]
 EX = ROOT / "examples"
 
-SQUARE_HOLE = """\
-scene hole {
-    bounds (0, 0) (100, 60)
-    obstacle left box (0, 0) (45, 30)
-    obstacle right box (55, 0) (100, 30)
-    obstacle floor box (45, 0) (55, 10)
-    friction 0.1
-    control error 5 deg
-}
-task down {
-    scene hole
-    start point (50, 50)
-    goal edge (45, 10) (55, 10)
-    directions 270 deg
-    max steps 1
-}
-"""
+SQUARE_HOLE = square_hole_plan(scene="hole", task="down", height=60, scene_extra="control error 5 deg",
+                               units=False)
 
 
 def _mplan(*argv: str) -> subprocess.CompletedProcess:

@@ -10,6 +10,7 @@ from mplan.compiler.solvers.forward import stick_set
 from mplan.compiler.solvers.preimage import MoveStep, NoPlan, ReachPlan, plan_reach
 from mplan.runtime.world import World
 from tests.helpers.chamfer_scene import DEG, DIRS, GOAL, START, chamfer
+from tests.helpers.square_hole import square_hole_plan
 
 
 def test_one_step_fails_for_the_wide_start_box():
@@ -236,23 +237,7 @@ def test_the_no_plan_reason_names_an_edge_the_start_set_really_sticks_on(case):
         assert any(edge.distance(p) < 1e-6 for p in simulated_ends(w, pts, u)), (u, msg)
 
 
-SQUARE_PLAN = """\
-units mm
-scene sq {
-    bounds (0, 0) (100, 80)
-    obstacle left box (0,0) (45,30)
-    obstacle right box (55,0) (100,30)
-    obstacle floor box (45,0) (55,10)
-    friction 0.1
-}
-task down {
-    scene sq
-    start point (50, 50)
-    goal edge (45, 10) (55, 10)
-    directions 270 deg
-    max steps 1
-}
-"""
+SQUARE_PLAN = square_hole_plan(scene="sq", task="down")
 
 
 def test_the_cli_plans_and_backprojects_the_square_hole_without_control_error(tmp_path):
