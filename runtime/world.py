@@ -213,17 +213,35 @@ class World:
 
     @cached_property
     def _boundary(self) -> tuple[tuple[Edge, ...], tuple[Vertex, ...]]:
-        free = self.free_space
-        polys = [free] if isinstance(free, Polygon) else list(free.geoms)
+        rings = self._boundary_rings()
+        owners = self._owners([(a, b) for ring in rings for a, b, _, _ in ring])
         edges: list[Edge] = []
         vertices: list[Vertex] = []
+        for ring in rings:
+            first = len(edges)
+            for a, b, n, t in ring:
+                edges.append(Edge(len(edges), a, b, n, t, owners[len(edges)]))
+            k = len(edges) - first
+            for j in range(k):
+                e_in, e_out = edges[first + j - 1 if j else first + k - 1], edges[first + j]
+                cross = e_in.tangent[0] * e_out.tangent[1] - e_in.tangent[1] * e_out.tangent[0]
+                kind = "concave" if cross > 1e-12 else "convex" if cross < -1e-12 else "flat"
+                vertices.append(Vertex(e_out.a, e_in.index, e_out.index, kind))
+        return tuple(edges), tuple(vertices)
+
+    def _boundary_rings(self) -> list[list[tuple[Point2, Point2, Point2, Point2]]]:
+        """Each ring of the free space as its edges (a, b, normal, tangent), edges no longer
+        than the tolerance dropped."""
+        free = self.free_space
+        polys = [free] if isinstance(free, Polygon) else list(free.geoms)
+        rings = []
         for poly in polys:
             if poly.is_empty:
                 continue
             for ring in [poly.exterior, *poly.interiors]:
                 coords = list(ring.coords)[:-1]
-                first = len(edges)
                 m = len(coords)
+                ring_edges = []
                 for i in range(m):
                     a, b = coords[i], coords[(i + 1) % m]
                     dx, dy = b[0] - a[0], b[1] - a[1]
@@ -232,24 +250,35 @@ class World:
                         continue
                     t = (dx / length, dy / length)
                     n = (-t[1], t[0])  # left of the direction of travel: into free space
-                    edges.append(Edge(len(edges), (a[0], a[1]), (b[0], b[1]), n, t,
-                                      self._owner(a, b)))
-                k = len(edges) - first
-                for j in range(k):
-                    e_in, e_out = edges[first + j - 1 if j else first + k - 1], edges[first + j]
-                    cross = e_in.tangent[0] * e_out.tangent[1] - e_in.tangent[1] * e_out.tangent[0]
-                    kind = "concave" if cross > 1e-12 else "convex" if cross < -1e-12 else "flat"
-                    vertices.append(Vertex(e_out.a, e_in.index, e_out.index, kind))
-        return tuple(edges), tuple(vertices)
+                    ring_edges.append(((a[0], a[1]), (b[0], b[1]), n, t))
+                rings.append(ring_edges)
+        return rings
 
-    def _owner(self, a: Point2, b: Point2) -> str | None:
-        mid = LineString([a, b]).interpolate(0.5, normalized=True)
-        best, best_d = None, self.tolerance * 10
-        for name, coords in self.obstacles:
-            d = Polygon(coords).exterior.distance(mid)
-            if d <= best_d:
-                best, best_d = name, d
-        return best
+    def _owners(self, segments: list[tuple[Point2, Point2]]) -> list[str | None]:
+        """The obstacle each boundary segment belongs to, None for the bounds: the obstacle
+        whose outline is nearest the segment's midpoint, within 10 tolerances (of equally
+        near ones, the last declared). One STRtree of the obstacle outlines answers all
+        segments at once; the distances are GEOS's, as for one segment at a time."""
+        if not segments or not self.obstacles:
+            return [None] * len(segments)
+        reach = self.tolerance * 10
+        mids = shapely.line_interpolate_point(
+            shapely.linestrings(np.array(segments, dtype=float)), 0.5, normalized=True)
+        outlines = [Polygon(coords).exterior for _, coords in self.obstacles]
+        # Envelopes within twice the reach: a superset of the outlines within reach.
+        mx, my = shapely.get_x(mids), shapely.get_y(mids)
+        near = shapely.box(mx - 2 * reach, my - 2 * reach, mx + 2 * reach, my + 2 * reach)
+        seg_idx, obs_idx = shapely.STRtree(outlines).query(near)
+        dist = shapely.distance(np.take(np.array(outlines, dtype=object), obs_idx), mids[seg_idx])
+        owners: list[str | None] = [None] * len(segments)
+        best = [reach] * len(segments)
+        best_obs = [-1] * len(segments)
+        for s, o, d in zip(seg_idx.tolist(), obs_idx.tolist(), dist.tolist(), strict=True):
+            # The nearest within reach; of equally near ones, the last declared.
+            if d < best[s] or (d == best[s] and o > best_obs[s]):
+                best[s], best_obs[s] = d, o
+                owners[s] = self.obstacles[o][0]
+        return owners
 
     @cached_property
     def edge_arrays(self) -> EdgeArrays:
