@@ -127,3 +127,14 @@ def test_owners_known_by_hand():
 def test_no_obstacles_every_edge_is_the_bounds():
     world = World(BOUNDS)
     assert [e.obstacle for e in world.edges] == [None] * 4
+
+
+def test_an_obstacle_within_reach_of_a_bounds_edge_owns_it():
+    # A box 5 tolerances inside the right side of the bounds: the midpoint of that side is
+    # off the box's envelope, yet within 10 tolerances of its outline, so the box owns it.
+    world = World(BOUNDS)
+    gap = 5 * world.tolerance
+    world = World(BOUNDS, (("near", box_coords(9.0, 4.0, 10.0 - gap, 6.0)),))
+    right = [e for e in world.edges if e.a[0] == e.b[0] == 10.0]
+    assert [e.obstacle for e in right] == ["near"]
+    assert_owners_match(world)
