@@ -234,6 +234,7 @@ class World:
         than the tolerance dropped."""
         free = self.free_space
         polys = [free] if isinstance(free, Polygon) else list(free.geoms)
+        tolerance = self.tolerance
         rings = []
         for poly in polys:
             if poly.is_empty:
@@ -246,7 +247,7 @@ class World:
                     a, b = coords[i], coords[(i + 1) % m]
                     dx, dy = b[0] - a[0], b[1] - a[1]
                     length = math.hypot(dx, dy)
-                    if length <= self.tolerance:
+                    if length <= tolerance:
                         continue
                     t = (dx / length, dy / length)
                     n = (-t[1], t[0])  # left of the direction of travel: into free space
