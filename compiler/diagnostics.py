@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import heapq
 import json
+import re
 from dataclasses import dataclass, replace
 from enum import Enum
 
@@ -124,29 +125,73 @@ class Diagnostic:
             out["more"] = self.more
         return out
 
-    def render(self, source: str | None = None) -> str:
+    def render(self, source: str | SourceLines | None = None) -> str:
         """`path:line:col: severity: message [CODE]`, then the source line with carets."""
-        return self._render(None if source is None else source_lines(source))
+        if isinstance(source, str):
+            source = SourceLines(source)
+        return self._render(source)
 
-    def _render(self, text_lines: list[str] | None) -> str:
+    def _render(self, text_lines: SourceLines | None) -> str:
         s = self.span
         lines = [escape_controls(
             f"{s.file}:{s.line}:{s.column}: {self.severity.value}: {self.message} [{self.code}]")]
         if text_lines is not None and 1 <= s.line <= len(text_lines):
-            raw = text_lines[s.line - 1].expandtabs(1)
+            raw = text_lines.line(s.line).expandtabs(1)
             end = s.end_column if s.end_line == s.line else len(raw) + 1
             first = min(s.column, len(raw) + 1) - 1
             last = max(first + 1, min(end, len(raw) + 1) - 1)
-            shown = [_shown(c) for c in raw]
-            lines.append("    " + "".join(shown))
-            indent = sum(len(c) for c in shown[:first])
-            width = max(1, sum(len(c) for c in shown[first:last]))
-            lines.append("    " + " " * indent + "^" * width)
+            lines.extend(_source_and_carets(raw, first, last))
         if self.hint:
             lines.append(escape_controls(f"    hint: {self.hint}"))
         if self.more:
             lines.append(f"    ... and {self.more:,} more [{self.code}] in this file")
         return "\n".join(lines)
+
+
+#: A source line wider than this many columns (as shown, escapes counted) is cut to a window
+#: of that many columns around the diagnostic's span, with `...` where text is left out.
+MAX_SHOWN_WIDTH = 120
+#: How many columns of the line before the span the window shows, when there are that many.
+_CONTEXT_BEFORE = 20
+_CUT = "..."
+
+
+def _source_and_carets(raw: str, first: int, last: int) -> list[str]:
+    """The shown source line and the carets under raw[first:last] (at least one caret)."""
+    if len(raw) <= MAX_SHOWN_WIDTH and len(shown := escape_controls(raw)) <= MAX_SHOWN_WIDTH:
+        indent = len(escape_controls(raw[:first]))
+        width = max(1, len(escape_controls(raw[first:last])))
+        return ["    " + shown, "    " + " " * indent + "^" * width]
+    lo, hi = _window(raw, first)
+    head = _CUT if lo > 0 else ""
+    tail = _CUT if hi < len(raw) else ""
+    start, stop = max(first, lo), min(last, hi)
+    indent = len(head) + len(escape_controls(raw[lo:start]))
+    width = max(1, len(escape_controls(raw[start:stop])))
+    return ["    " + head + escape_controls(raw[lo:hi]) + tail, "    " + " " * indent + "^" * width]
+
+
+def _window(raw: str, first: int) -> tuple[int, int]:
+    """raw[lo:hi], at most MAX_SHOWN_WIDTH columns as shown, holding raw[first] (or the end
+    of the line) with up to _CONTEXT_BEFORE columns before it. Only the window's characters
+    are looked at, so a line of a million characters costs no more than a short one."""
+    lo, used = first, 0
+    while lo > 0 and used + _width(raw[lo - 1]) <= _CONTEXT_BEFORE:
+        lo -= 1
+        used += _width(raw[lo])
+    hi = lo
+    used = 0
+    while hi < len(raw) and used + _width(raw[hi]) <= MAX_SHOWN_WIDTH:
+        used += _width(raw[hi])
+        hi += 1
+    while lo > 0 and hi == len(raw) and used + _width(raw[lo - 1]) <= MAX_SHOWN_WIDTH:
+        lo -= 1  # the span is near the end: fill the window with what comes before
+        used += _width(raw[lo])
+    return lo, hi
+
+
+def _width(c: str) -> int:
+    return len(_shown(c))
 
 
 def _shown(c: str) -> str:
@@ -162,16 +207,31 @@ def _shown(c: str) -> str:
 
 _BIDI_CONTROLS = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e"
                            "\u2066\u2067\u2068\u2069")
+#: One character that _shown escapes (all but the newline), found in one regex pass.
+_ESCAPED = re.compile("[\x00-\x09\x0b-\x1f\x7f-\x9f" + "".join(sorted(_BIDI_CONTROLS)) + "]")
 
 
 def escape_controls(text: str) -> str:
     """`text` with every control character escaped except the newline (for paths, messages)."""
-    return "\n".join("".join(_shown(c) for c in line) for line in text.split("\n"))
+    return _ESCAPED.sub(lambda m: _shown(m.group()), text)
 
 
-def source_lines(source: str) -> list[str]:
-    """The lines of a file as Lark counts them (at '\n' only), without their '\r'."""
-    return [t.rstrip("\r") for t in source.split("\n")]
+class SourceLines:
+    """The lines of a file as Lark counts them (at '\n' only), without their '\r'; the line
+    starts are indexed once, and a line is sliced out only when a diagnostic asks for it."""
+
+    def __init__(self, source: str):
+        self.source = source
+        self.starts = [0] + [m.end() for m in re.finditer("\n", source)]
+
+    def __len__(self) -> int:
+        return len(self.starts)
+
+    def line(self, number: int) -> str:
+        """Line `number` (1-based)."""
+        start = self.starts[number - 1]
+        stop = self.starts[number] - 1 if number < len(self.starts) else len(self.source)
+        return self.source[start:stop].rstrip("\r")
 
 
 def cap_per_code(diagnostics, limit: int | None = None) -> list[Diagnostic]:
@@ -196,12 +256,12 @@ def cap_per_code(diagnostics, limit: int | None = None) -> list[Diagnostic]:
 
 
 def render_text(diagnostics, sources: dict[str, str]) -> str:
-    lines: dict[str, list[str]] = {}  # each file split once, however many diagnostics it has
+    lines: dict[str, SourceLines] = {}  # each file indexed once, however many diagnostics
     out = []
     for d in diagnostics:
         source = sources.get(d.span.file)
         if source is not None and d.span.file not in lines:
-            lines[d.span.file] = source_lines(source)
+            lines[d.span.file] = SourceLines(source)
         out.append(d._render(lines.get(d.span.file)))
     return "\n".join(out)
 
