@@ -279,7 +279,11 @@ def codes_table() -> str:
             "ones); the last of them says how many more there were "
             "(`... and 4,211 more [E301] in this file`, and `\"more\": 4211` in JSON), and "
             "the summary line counts them all. Control characters of the source (ESC, BEL, "
-            "...) are shown escaped (`\\x1b`) in the text output.", "",
+            "...) are shown escaped (`\\x1b`) in the text output. A source line wider than "
+            f"{MAX_SHOWN_WIDTH} columns (escapes counted) is shown as a window of "
+            f"{MAX_SHOWN_WIDTH} columns around the diagnostic (up to {_CONTEXT_BEFORE} before "
+            "its start), with `...` where the line is cut, as gcc and ruff do; the carets "
+            "stand under the part of the span in the window.", "",
             "| code | severity | meaning | example |", "| --- | --- | --- | --- |"]
     for c in CODES.values():
         example = c.example.replace("|", "\\|")
