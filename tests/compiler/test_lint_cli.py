@@ -288,3 +288,26 @@ def test_lint_file_of_a_directory_or_device_is_a_diagnostic(tmp_path):
     for path, kind in [(tmp_path, "a directory"), ("/dev/zero", "a character device")]:
         (d,) = lint_file(str(path)).diagnostics
         assert (d.code, d.message) == ("E001", f"not a regular file ({kind})")
+
+
+# ---- long source lines are cut in the caret display -----------------------------------------
+
+def test_a_10000_vertex_polygon_is_not_printed_whole_per_warning(files, capsys):
+    from mplan.compiler.diagnostics import MAX_SHOWN_WIDTH
+
+    # duplicate consecutive vertices near the middle of one 10,000-vertex line (W403)
+    vertices = [f"({100 * (i % 2)}.{i:05d}, {i // 2}.5)" for i in range(10_000)]
+    vertices[5001] = vertices[5000]
+    line = "part p { polygon " + " ".join(vertices) + " }"
+    (files / "long.plan").write_text(line + "\ntask t { squeeze p }\n")
+    main(["lint", str(files / "long.plan")])
+    out = capsys.readouterr().out
+    assert len(line) > 150_000 and len(out) < 5_000, len(out)
+    lines = out.splitlines()
+    i = next(k for k, text in enumerate(lines) if "[W403]" in text)
+    shown, carets = lines[i + 1], lines[i + 2]
+    assert shown.startswith("    ...") and shown.endswith("...")
+    assert len(shown) <= 4 + MAX_SHOWN_WIDTH + 6
+    col = int(lines[i].split(":")[2])
+    start = carets.index("^")
+    assert shown[start:len(carets)] == line[col - 1:col - 1 + len(carets) - start]
