@@ -24,7 +24,8 @@ from .values import MAX_COORDINATE, shape_in_range, shapes
 
 
 def polygon_problem(coords) -> tuple[str, str] | None:
-    """(code, message) for a polygon that is not a simple polygon with area, else None."""
+    """(code, message) for a polygon that is not a simple polygon with area, else None. Its
+    coordinates must be in range (`values.shape_in_range`): callers check that first."""
     return _polygon_problem(tuple(coords))
 
 
@@ -39,8 +40,6 @@ def _polygon_problem(coords) -> tuple[str, str] | None:
     if len(set(distinct)) < 3:
         n = len(set(distinct))
         return "E400", f"has {n} distinct vert{'ex' if n == 1 else 'ices'}; a polygon needs at least 3"
-    if not all(math.isfinite(v) for c in distinct for v in c):
-        return "E401", "has a vertex that is not a finite number"
     # Collinear vertices: every vertex on the line through the first and the farthest one.
     # (Not the area: a symmetric bow tie has zero signed area but is self-intersecting.)
     x0, y0 = distinct[0]

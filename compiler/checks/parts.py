@@ -10,9 +10,8 @@ from shapely.geometry import Point, Polygon
 from ..diagnostics import Diagnostic
 from ..model import PlanFile
 from ..solvers import part_tolerance
-from .geometry import RELATIVE_TOLERANCE, polygon_problem
+from .geometry import RELATIVE_TOLERANCE, valid_shape
 from .registry import Rule, rule
-from .values import shape_in_range
 
 
 def rotational_symmetry(coords) -> int:
@@ -32,7 +31,7 @@ class PartShape(Rule):
                 yield Diagnostic("E209", f"part '{name}' has no polygon", p.name.span,
                                  hint="add `polygon (x, y) (x, y) (x, y) ...`")
                 continue
-            if not shape_in_range(p.polygon) or polygon_problem(p.polygon.coords):
+            if not valid_shape(p.polygon):
                 continue  # reported by NumberRanges / Polygons
             convex, k, center_inside = _part_facts(p.polygon.coords,
                                                    p.center.xy if p.center else None)
